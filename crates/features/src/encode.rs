@@ -1,0 +1,251 @@
+//! Pose and motion encodings: the common 13-joint body, hip-relative poses (the chapter's 39 values), optional
+//! scale normalisation by torso length, and motion as differences of consecutive frames.
+//!
+//! Every encoding has a per-frame form ([`hip_relative_frame`]) used by live streams and a per-sequence form
+//! built on it, so training and inference compute the same numbers.
+
+use ndarray::{Array1, Array2, Array3, ArrayView2, Axis, Slice};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{FeatureError, Result};
+use crate::layout::{common, Layout, COMMON13};
+use crate::nd::{rows, span};
+use crate::skeleton::{check_frame, SkeletonSequence};
+
+/// Number of values of a hip-relative pose: 13 joints x (x, y, z).
+pub const POSE_DIM: usize = 3 * COMMON13.len();
+
+/// Torso lengths below this (in the sequence's units) cannot be normalised by.
+const MIN_TORSO_LENGTH: f64 = 1e-9;
+
+/// Scale normalisation of hip-relative poses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PoseScaling {
+    /// Keep the sequence's units (the chapter's encoding).
+    #[default]
+    None,
+    /// Divide each frame by its torso length, the distance from the neck to the hip centre, so bodies of
+    /// different size (and sensors in different units) give comparable poses. Per frame, so that a stream
+    /// is normalised exactly as a recording.
+    TorsoLength,
+}
+
+/// Selects the 13 common joints of any layout (table in [`crate::layout`]).
+///
+/// Output: layout [`Layout::Common13`], positions `(frames, 13, 3)` in the input's units, confidences (if any)
+/// `(frames, 13)`.
+pub fn to_common13(seq: &SkeletonSequence) -> SkeletonSequence {
+    let map = seq.layout().to_common13();
+    let positions = seq.positions().select(Axis(1), map);
+    let confidence = seq.confidence().map(|c| c.select(Axis(1), map));
+    // Selecting joints of a valid sequence gives a valid sequence.
+    SkeletonSequence::new(Layout::Common13, positions, confidence)
+        .expect("a selection of a valid sequence's joints is valid")
+}
+
+/// Hip centre of each frame: the mean of the two hips. Shape `(frames, 3)`.
+pub fn hip_centres(seq: &SkeletonSequence) -> Array2<f64> {
+    let map = seq.layout().to_common13();
+    let p = seq.positions();
+    let left = p.index_axis(Axis(1), map[common::LEFT_HIP]);
+    let right = p.index_axis(Axis(1), map[common::RIGHT_HIP]);
+    (&left + &right) * 0.5
+}
+
+/// Torso length of one frame `(joints, 3)` of `layout`: distance from the neck to the hip centre.
+pub fn torso_length(frame: ArrayView2<'_, f64>, layout: Layout) -> Result<f64> {
+    check_frame(layout, &frame, "frame")?;
+    let map = layout.to_common13();
+    let hip = (&frame.row(map[common::LEFT_HIP]) + &frame.row(map[common::RIGHT_HIP])) * 0.5;
+    let d = &frame.row(map[common::NECK]) - &hip;
+    Ok(d.dot(&d).sqrt())
+}
+
+/// Hip-relative pose of one frame: positions `(joints, 3)` of `layout` -> 39 values, the 13 common joints in
+/// [`COMMON13`] order, each `x, y, z` minus the hip centre (mean of the two hips), so the hip centre is the
+/// origin. With [`PoseScaling::TorsoLength`] the values are divided by the torso length (unitless).
+///
+/// Errors: wrong shape or non-finite values; [`FeatureError::DegenerateTorso`] when scaling by a torso
+/// shorter than 1e-9.
+pub fn hip_relative_frame(
+    frame: ArrayView2<'_, f64>,
+    layout: Layout,
+    scaling: PoseScaling,
+) -> Result<Array1<f64>> {
+    check_frame(layout, &frame, "frame")?;
+    let map = layout.to_common13();
+    let hip = (&frame.row(map[common::LEFT_HIP]) + &frame.row(map[common::RIGHT_HIP])) * 0.5;
+    let mut out = Array1::zeros(POSE_DIM);
+    for (i, &joint) in map.iter().enumerate() {
+        let rel = &frame.row(joint) - &hip;
+        out.slice_axis_mut(Axis(0), Slice::from(3 * i..3 * i + 3))
+            .assign(&rel);
+    }
+    if scaling == PoseScaling::TorsoLength {
+        let neck = span(&out, 3 * common::NECK..3 * common::NECK + 3);
+        let length = neck.dot(&neck).sqrt();
+        if length < MIN_TORSO_LENGTH {
+            return Err(FeatureError::DegenerateTorso { frame: 0, length });
+        }
+        out /= length;
+    }
+    Ok(out)
+}
+
+/// Hip-relative poses of a sequence (any layout): shape `(frames, 39)`, row `t` = [`hip_relative_frame`] of
+/// frame `t`. Columns `3i, 3i+1, 3i+2` are `x, y, z` of common joint `i`.
+pub fn hip_relative(seq: &SkeletonSequence, scaling: PoseScaling) -> Result<Array2<f64>> {
+    let mut out = Array2::zeros((seq.frames(), POSE_DIM));
+    for t in 0..seq.frames() {
+        let frame = seq.positions().index_axis(Axis(0), t);
+        let pose = hip_relative_frame(frame, seq.layout(), scaling).map_err(|e| match e {
+            FeatureError::DegenerateTorso { length, .. } => {
+                FeatureError::DegenerateTorso { frame: t, length }
+            }
+            other => other,
+        })?;
+        out.row_mut(t).assign(&pose);
+    }
+    Ok(out)
+}
+
+/// Motion: differences of consecutive rows. Input `(frames, dims)`, output `(frames - 1, dims)` (zero rows for
+/// fewer than two frames), row `i` = `x[i + 1] - x[i]`. Output row `i` is thus aligned with input frame `i + 1`
+/// (the chapter's M_t = P_t - P_{t-1}); pair it with rows `1..` of the poses, as [`pose_and_motion`] does.
+pub fn motion(poses: ArrayView2<'_, f64>) -> Array2<f64> {
+    let frames = poses.nrows();
+    if frames < 2 {
+        return Array2::zeros((0, poses.ncols()));
+    }
+    &rows(&poses, 1..frames) - &rows(&poses, 0..frames - 1)
+}
+
+/// Poses and motion aligned frame by frame: `(poses[1..], motion(poses))`, both `(frames - 1, dims)`.
+pub fn pose_and_motion(poses: ArrayView2<'_, f64>) -> (Array2<f64>, Array2<f64>) {
+    let m = motion(poses);
+    let p = if poses.nrows() < 2 {
+        Array2::zeros((0, poses.ncols()))
+    } else {
+        rows(&poses, 1..poses.nrows()).to_owned()
+    };
+    (p, m)
+}
+
+/// Converts hip-relative rows `(frames, 39)` back to common-body positions `(frames, 13, 3)` (hip centre at
+/// the origin), e.g. to draw a network's weight vector as a skeleton.
+pub fn pose_rows_to_positions(poses: ArrayView2<'_, f64>) -> Result<Array3<f64>> {
+    if poses.ncols() != POSE_DIM {
+        return Err(FeatureError::BadShape {
+            what: "poses",
+            expected: format!("(frames, {POSE_DIM})"),
+            got: poses.shape().to_vec(),
+        });
+    }
+    let frames = poses.nrows();
+    let data: Vec<f64> = poses.iter().copied().collect();
+    Ok(Array3::from_shape_vec((frames, 13, 3), data).expect("39 = 13 x 3"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cad60_frame_sequence(frames: usize) -> SkeletonSequence {
+        let mut positions = Array3::zeros((frames, 15, 3));
+        for t in 0..frames {
+            for j in 0..15 {
+                for c in 0..3 {
+                    positions[[t, j, c]] = (j * 3 + c) as f64 * 0.1 + t as f64;
+                }
+            }
+        }
+        SkeletonSequence::new(Layout::Cad60, positions, None).unwrap()
+    }
+
+    #[test]
+    fn hip_relative_puts_the_hip_centre_at_the_origin() {
+        let seq = cad60_frame_sequence(3);
+        for scaling in [PoseScaling::None, PoseScaling::TorsoLength] {
+            let poses = hip_relative(&seq, scaling).unwrap();
+            assert_eq!(poses.dim(), (3, 39));
+            for row in poses.rows() {
+                for c in 0..3 {
+                    let hip =
+                        (row[3 * common::LEFT_HIP + c] + row[3 * common::RIGHT_HIP + c]) / 2.0;
+                    assert!(hip.abs() < 1e-12);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn hip_relative_uses_the_common_order() {
+        let seq = cad60_frame_sequence(1);
+        let poses = hip_relative(&seq, PoseScaling::None).unwrap();
+        let frame = seq.frame(0).unwrap();
+        let hip = (&frame.row(7) + &frame.row(9)) * 0.5;
+        // Common joint 5 (left hand) is CAD-60 joint 11.
+        for c in 0..3 {
+            assert!((poses[[0, 15 + c]] - (frame[[11, c]] - hip[c])).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn torso_scaling_gives_unit_neck_distance() {
+        let seq = cad60_frame_sequence(2);
+        let poses = hip_relative(&seq, PoseScaling::TorsoLength).unwrap();
+        for row in poses.rows() {
+            let n = span(&row, 3..6);
+            assert!((n.dot(&n).sqrt() - 1.0).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn degenerate_torso_is_an_error() {
+        let seq = SkeletonSequence::new(Layout::Common13, Array3::zeros((2, 13, 3)), None).unwrap();
+        assert!(matches!(
+            hip_relative(&seq, PoseScaling::TorsoLength),
+            Err(FeatureError::DegenerateTorso { frame: 0, .. })
+        ));
+    }
+
+    #[test]
+    fn motion_of_a_still_pose_is_zero_and_of_a_ramp_is_constant() {
+        let still = Array2::from_shape_fn((5, 39), |(_, j)| j as f64);
+        let m = motion(still.view());
+        assert_eq!(m.dim(), (4, 39));
+        assert!(m.iter().all(|&v| v == 0.0));
+        let ramp = Array2::from_shape_fn((4, 2), |(t, j)| (t * (j + 1)) as f64);
+        let m = motion(ramp.view());
+        assert_eq!(m, ndarray::array![[1.0, 2.0], [1.0, 2.0], [1.0, 2.0]]);
+        assert_eq!(motion(Array2::<f64>::zeros((1, 3)).view()).dim(), (0, 3));
+        let (p, m) = pose_and_motion(ramp.view());
+        assert_eq!(p.row(0), ramp.row(1));
+        assert_eq!(p.dim(), m.dim());
+    }
+
+    #[test]
+    fn to_common13_selects_mapped_joints() {
+        let seq = cad60_frame_sequence(2);
+        let common = to_common13(&seq);
+        assert_eq!(common.layout(), Layout::Common13);
+        assert_eq!(common.positions().dim(), (2, 13, 3));
+        assert_eq!(common.positions()[[1, 5, 2]], seq.positions()[[1, 11, 2]]);
+        // Hip-relative of the common body equals hip-relative of the original.
+        assert_eq!(
+            hip_relative(&common, PoseScaling::None).unwrap(),
+            hip_relative(&seq, PoseScaling::None).unwrap()
+        );
+        let back =
+            pose_rows_to_positions(hip_relative(&seq, PoseScaling::None).unwrap().view()).unwrap();
+        assert_eq!(back.dim(), (2, 13, 3));
+    }
+
+    #[test]
+    fn frame_of_wrong_shape_is_an_error() {
+        let frame = Array2::<f64>::zeros((14, 3));
+        assert!(hip_relative_frame(frame.view(), Layout::Cad60, PoseScaling::None).is_err());
+        assert!(torso_length(frame.view(), Layout::Cad60).is_err());
+    }
+}
