@@ -5,11 +5,16 @@
 //! into a writer the caller gives).
 #![warn(missing_docs)]
 
+pub mod body_model;
+pub mod draw;
 pub mod encode;
 pub mod error;
 pub mod layout;
 pub mod missing;
 mod nd;
+pub mod projection;
+mod raster;
+pub mod silhouette;
 pub mod skeleton;
 
 pub use error::{FeatureError, Result};
