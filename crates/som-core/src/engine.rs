@@ -1,0 +1,513 @@
+//! The GWR-family engine shared by [`crate::Gwr`] (K = 0) and [`crate::GammaGwr`] (K >= 0).
+//!
+//! Node storage is struct-of-arrays: one contiguous buffer of (K+1)*d values a node (the weight, then the
+//! K context vectors), habituation beside it, adjacency as small sorted lists. A step allocates nothing
+//! unless nodes are removed (then it reports the id map).
+
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{check_matrix, check_row, DataError};
+use crate::gamma_gwr::ContextRule;
+use crate::graph::Graph;
+use crate::gwr::{EdgeAging, GwrParams, Habituation, Init, Pruning};
+use crate::kernel;
+use crate::labels::LabelStore;
+use crate::step::{Bmu, InferenceState, Removal, Step};
+
+/// The full state of a GWR-family network (also its serialized form inside a snapshot).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub(crate) struct Engine {
+    pub params: GwrParams,
+    pub dim: usize,
+    pub depth: usize,
+    pub alphas: Vec<f64>,
+    pub beta: f64,
+    pub rule: ContextRule,
+    /// N x (K+1) x d, node-major.
+    pub nodes: Vec<f64>,
+    pub habituation: Vec<f64>,
+    /// Accumulated t/tau of the closed-form habituation (unused by the discrete rule).
+    pub habituation_time: Vec<f64>,
+    pub graph: Graph,
+    pub labels: LabelStore,
+    /// The training context C_1..C_K (K x d).
+    pub context: Vec<f64>,
+    pub peak_nodes: usize,
+    pub steps: u64,
+    #[serde(skip)]
+    scratch: Scratch,
+}
+
+#[derive(Debug, Clone, Default, PartialEq)]
+struct Scratch {
+    query: Vec<f64>,
+    next_context: Vec<f64>,
+    touched: Vec<usize>,
+    neighbors: Vec<usize>,
+}
+
+impl Engine {
+    /// Creates the two initial nodes from `data` by the configured rule. Params must be checked.
+    pub fn init<R: Rng + ?Sized>(
+        params: GwrParams,
+        depth: usize,
+        alphas: Vec<f64>,
+        beta: f64,
+        rule: ContextRule,
+        data: ndarray::ArrayView2<'_, f64>,
+        rng: &mut R,
+    ) -> Result<Self, DataError> {
+        let dim = data.ncols();
+        if data.nrows() == 0 {
+            return Err(DataError::Empty);
+        }
+        if dim == 0 {
+            return Err(DataError::ZeroDimension);
+        }
+        check_matrix(data, dim)?;
+        let stride = (depth + 1) * dim;
+        let mut nodes = vec![0.0; 2 * stride];
+        match params.init {
+            Init::First | Init::RandomSamples => {
+                if data.nrows() < 2 {
+                    return Err(DataError::TooFewSamples {
+                        needed: 2,
+                        got: data.nrows(),
+                    });
+                }
+                let (a, b) = if params.init == Init::First {
+                    (0, 1)
+                } else {
+                    let a = rng.random_range(0..data.nrows());
+                    let mut b = rng.random_range(0..data.nrows() - 1);
+                    if b >= a {
+                        b += 1;
+                    }
+                    (a, b)
+                };
+                for (slot, row) in [a, b].into_iter().enumerate() {
+                    for (c, v) in data.row(row).iter().enumerate() {
+                        nodes[slot * stride + c] = *v;
+                    }
+                }
+            }
+            Init::BoundingBox => {
+                for c in 0..dim {
+                    let col = data.column(c);
+                    let lo = col.iter().cloned().fold(f64::INFINITY, f64::min);
+                    let hi = col.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+                    for slot in 0..2 {
+                        let u: f64 = rng.random();
+                        nodes[slot * stride + c] = lo + u * (hi - lo);
+                    }
+                }
+            }
+        }
+        let mut engine = Self {
+            params,
+            dim,
+            depth,
+            alphas,
+            beta,
+            rule,
+            nodes,
+            habituation: vec![1.0; 2],
+            habituation_time: vec![0.0; 2],
+            graph: Graph::with_nodes(2),
+            labels: LabelStore::with_nodes(2),
+            context: vec![0.0; depth * dim],
+            peak_nodes: 2,
+            steps: 0,
+            scratch: Scratch::default(),
+        };
+        engine.ensure_scratch();
+        Ok(engine)
+    }
+
+    fn ensure_scratch(&mut self) {
+        let stride = self.stride();
+        if self.scratch.query.len() != stride {
+            self.scratch.query = vec![0.0; stride];
+            self.scratch.next_context = vec![0.0; self.depth * self.dim];
+        }
+    }
+
+    /// Values a node: (K+1) * d.
+    pub fn stride(&self) -> usize {
+        (self.depth + 1) * self.dim
+    }
+
+    pub fn node_count(&self) -> usize {
+        self.habituation.len()
+    }
+
+    /// The weight w_j.
+    pub fn weight(&self, j: usize) -> &[f64] {
+        let s = self.stride();
+        &self.nodes[j * s..j * s + self.dim]
+    }
+
+    /// The weight and the K context vectors of node j, level by level.
+    pub fn node_vectors(&self, j: usize) -> &[f64] {
+        let s = self.stride();
+        &self.nodes[j * s..(j + 1) * s]
+    }
+
+    /// BMU and second on the query (x followed by the context), in the network's distance.
+    fn two_nearest(&self, query: &[f64]) -> ((usize, f64), (usize, f64)) {
+        if self.depth == 0 {
+            let ((b, db), (s, ds)) = kernel::two_nearest(&self.nodes, self.dim, query);
+            ((b, db.sqrt()), (s, ds.sqrt()))
+        } else {
+            kernel::two_nearest_context(&self.nodes, self.dim, &self.alphas, query)
+        }
+    }
+
+    fn habituate(&mut self, j: usize, tau: f64, closed_tau: f64) {
+        let kappa = self.params.kappa;
+        match self.params.habituation {
+            Habituation::Discrete => {
+                let h = self.habituation[j];
+                self.habituation[j] = h + tau * kappa * (1.0 - h) - tau;
+            }
+            Habituation::ClosedForm { .. } => {
+                self.habituation_time[j] += 1.0 / closed_tau;
+                let t = self.habituation_time[j];
+                self.habituation[j] = 1.0 - (1.0 / kappa) * (1.0 - (-kappa * t).exp());
+            }
+        }
+    }
+
+    fn adapt(&mut self, j: usize, rate: f64) {
+        let s = self.stride();
+        let node = &mut self.nodes[j * s..(j + 1) * s];
+        for (v, q) in node.iter_mut().zip(&self.scratch.query) {
+            *v += rate * (q - *v);
+        }
+    }
+
+    /// One online update. `x` must be checked by the caller.
+    pub fn step(&mut self, x: &[f64], label: Option<u32>) -> Step {
+        self.ensure_scratch();
+        let dim = self.dim;
+        let stride = self.stride();
+        self.scratch.query[..dim].copy_from_slice(x);
+        self.scratch.query[dim..].copy_from_slice(&self.context);
+        let query = std::mem::take(&mut self.scratch.query);
+        let ((b, d_b), (s, _)) = self.two_nearest(&query);
+        self.scratch.query = query;
+        let h_b = self.habituation[b];
+        let quantization_error = if self.depth == 0 {
+            d_b
+        } else {
+            kernel::distance(x, self.weight(b))
+        };
+
+        // 1. Label count at the BMU.
+        if let Some(l) = label {
+            self.labels.count(b, l, self.params.label_decay);
+        }
+        // 2. Ageing and the b-s edge.
+        match self.params.edge_aging {
+            EdgeAging::Bmu => self.graph.age_edges_at(b),
+            EdgeAging::Global => self.graph.age_all_edges(),
+        }
+        self.graph.connect(b, s, 0);
+        // 3. Activity.
+        let activity = (-d_b).exp();
+        // Next context from b's vectors as they were before this step's update.
+        if self.depth > 0 {
+            let base = b * stride;
+            for k in 1..=self.depth {
+                for i in 0..dim {
+                    let prev = self.nodes[base + (k - 1) * dim + i];
+                    let own = match self.rule {
+                        ContextRule::GammaMemory => self.nodes[base + k * dim + i],
+                        ContextRule::ChapterLiteral => self.nodes[base + i],
+                    };
+                    self.scratch.next_context[(k - 1) * dim + i] =
+                        self.beta * own + (1.0 - self.beta) * prev;
+                }
+            }
+        }
+        // 4. Insertion or adaptation.
+        let mut inserted = None;
+        if activity < self.params.activity_threshold
+            && h_b < self.params.firing_threshold
+            && self.node_count() < self.params.max_nodes
+        {
+            let r = self.node_count();
+            for i in 0..stride {
+                let v = (self.nodes[b * stride + i] + self.scratch.query[i]) / 2.0;
+                self.nodes.push(v);
+            }
+            self.habituation.push(1.0);
+            self.habituation_time.push(0.0);
+            self.graph.add_node();
+            self.graph.connect(r, b, 0);
+            self.graph.connect(r, s, 0);
+            self.graph.disconnect(b, s);
+            self.labels.add_node(label);
+            self.peak_nodes = self.peak_nodes.max(self.node_count());
+            inserted = Some(r);
+        } else {
+            let (tb, tn) = (
+                self.params.bmu_habituation_rate,
+                self.params.neighbor_habituation_rate,
+            );
+            let (cb, cn) = match self.params.habituation {
+                Habituation::ClosedForm {
+                    bmu_tau,
+                    neighbor_tau,
+                } => (bmu_tau, neighbor_tau),
+                Habituation::Discrete => (1.0, 1.0),
+            };
+            self.adapt(b, self.params.bmu_learning_rate * h_b);
+            let mut neighbors = std::mem::take(&mut self.scratch.neighbors);
+            neighbors.clear();
+            neighbors.extend(self.graph.neighbors(b).iter().map(|e| e.0 as usize));
+            for &n in &neighbors {
+                self.adapt(n, self.params.neighbor_learning_rate * self.habituation[n]);
+            }
+            self.habituate(b, tb, cb);
+            for &n in &neighbors {
+                self.habituate(n, tn, cn);
+            }
+            self.scratch.neighbors = neighbors;
+        }
+        if self.depth > 0 {
+            self.context.copy_from_slice(&self.scratch.next_context);
+        }
+        self.steps += 1;
+        // 5. Pruning, last.
+        let mut removed_edges = 0;
+        let mut removed_nodes = 0;
+        let mut remap = None;
+        if self.params.pruning == Pruning::EveryStep {
+            let mut touched = std::mem::take(&mut self.scratch.touched);
+            touched.clear();
+            removed_edges = match self.params.edge_aging {
+                EdgeAging::Bmu => {
+                    self.graph
+                        .prune_edges_at(b, self.params.max_edge_age, &mut touched)
+                }
+                EdgeAging::Global => self
+                    .graph
+                    .prune_all_edges(self.params.max_edge_age, &mut touched),
+            };
+            if removed_edges > 0 {
+                let removal = self.remove_isolated(Some(&touched));
+                removed_nodes = removal.nodes;
+                remap = removal.remap;
+            }
+            self.scratch.touched = touched;
+        }
+        Step {
+            bmu: b,
+            second: s,
+            distance: d_b,
+            quantization_error,
+            activity,
+            habituation: Some(h_b),
+            inserted,
+            removed_edges,
+            removed_nodes,
+            remap,
+        }
+    }
+
+    /// Removes nodes without edges (among `candidates`, or all), keeping at least two nodes.
+    pub fn remove_isolated(&mut self, candidates: Option<&[usize]>) -> Removal {
+        let n = self.node_count();
+        let mut remove = vec![false; n];
+        let mut count = 0;
+        let mut mark = |j: usize, remove: &mut Vec<bool>| {
+            if !remove[j] && self.graph.degree(j) == 0 {
+                remove[j] = true;
+                count += 1;
+            }
+        };
+        match candidates {
+            Some(c) => c.iter().for_each(|&j| mark(j, &mut remove)),
+            None => (0..n).for_each(|j| mark(j, &mut remove)),
+        }
+        // Never go below two nodes: a network needs a BMU and a second. Keep the lowest ids.
+        if count > 0 && n - count < 2 {
+            let mut keep = 2 - (n - count);
+            for flag in remove.iter_mut() {
+                if keep == 0 {
+                    break;
+                }
+                if *flag {
+                    *flag = false;
+                    count -= 1;
+                    keep -= 1;
+                }
+            }
+        }
+        if count == 0 {
+            return Removal::default();
+        }
+        let stride = self.stride();
+        let old_nodes = std::mem::take(&mut self.nodes);
+        self.nodes = old_nodes
+            .chunks_exact(stride)
+            .zip(&remove)
+            .filter(|(_, &g)| !g)
+            .flat_map(|(c, _)| c.iter().copied())
+            .collect();
+        let keep = |v: &mut Vec<f64>| {
+            let old = std::mem::take(v);
+            *v = old
+                .into_iter()
+                .zip(&remove)
+                .filter(|(_, &g)| !g)
+                .map(|(h, _)| h)
+                .collect();
+        };
+        keep(&mut self.habituation);
+        keep(&mut self.habituation_time);
+        self.labels.remove_nodes(&remove);
+        let map = self.graph.remove_nodes(&remove);
+        Removal {
+            edges: 0,
+            nodes: count,
+            remap: Some(map),
+        }
+    }
+
+    /// End of an epoch: with per-epoch pruning, old edges go.
+    pub fn end_epoch(&mut self) -> Removal {
+        if self.params.pruning != Pruning::PerEpoch {
+            return Removal::default();
+        }
+        let mut touched = Vec::new();
+        let edges = self
+            .graph
+            .prune_all_edges(self.params.max_edge_age, &mut touched);
+        Removal {
+            edges,
+            nodes: 0,
+            remap: None,
+        }
+    }
+
+    /// End of training: with per-epoch pruning, isolated nodes go.
+    pub fn finish_training(&mut self) -> Removal {
+        if self.params.pruning != Pruning::PerEpoch {
+            return Removal::default();
+        }
+        self.remove_isolated(None)
+    }
+
+    pub fn reset_context(&mut self) {
+        self.context.iter_mut().for_each(|c| *c = 0.0);
+    }
+
+    pub fn new_state(&self) -> InferenceState {
+        InferenceState {
+            context: vec![0.0; self.depth * self.dim],
+            query: vec![0.0; self.stride()],
+        }
+    }
+
+    /// Frozen look-up carrying the state's recursive context.
+    pub fn infer(&self, state: &mut InferenceState, x: &[f64]) -> Result<Bmu, DataError> {
+        check_row(0, x, self.dim)?;
+        let dim = self.dim;
+        if state.query.len() != self.stride() || state.context.len() != self.depth * dim {
+            *state = self.new_state();
+        }
+        state.query[..dim].copy_from_slice(x);
+        state.query[dim..].copy_from_slice(&state.context);
+        let ((b, d_b), _) = self.two_nearest(&state.query);
+        let quantization_error = if self.depth == 0 {
+            d_b
+        } else {
+            kernel::distance(x, self.weight(b))
+        };
+        if self.depth > 0 {
+            let base = b * self.stride();
+            for k in 1..=self.depth {
+                for i in 0..dim {
+                    let prev = self.nodes[base + (k - 1) * dim + i];
+                    let own = match self.rule {
+                        ContextRule::GammaMemory => self.nodes[base + k * dim + i],
+                        ContextRule::ChapterLiteral => self.nodes[base + i],
+                    };
+                    state.context[(k - 1) * dim + i] = self.beta * own + (1.0 - self.beta) * prev;
+                }
+            }
+        }
+        Ok(Bmu {
+            node: b,
+            distance: d_b,
+            quantization_error,
+            activity: (-d_b).exp(),
+        })
+    }
+
+    /// Validates a deserialized engine: lengths, ids, values.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.dim == 0 {
+            return Err("input dimension 0".into());
+        }
+        if self.alphas.len() != self.depth + 1 {
+            return Err(format!(
+                "{} context weights for K = {}",
+                self.alphas.len(),
+                self.depth
+            ));
+        }
+        let n = self.habituation.len();
+        if n < 2 {
+            return Err(format!("{n} nodes; a network has at least 2"));
+        }
+        if self.nodes.len() != n * self.stride() {
+            return Err(format!(
+                "{} weight values for {n} nodes of {} values",
+                self.nodes.len(),
+                self.stride()
+            ));
+        }
+        if self.habituation_time.len() != n {
+            return Err("habituation time length differs from node count".into());
+        }
+        if self.context.len() != self.depth * self.dim {
+            return Err("context length is not K x d".into());
+        }
+        if let Some(i) = self.nodes.iter().position(|v| !v.is_finite()) {
+            return Err(format!("non-finite weight at value {i}"));
+        }
+        if let Some(j) = self
+            .habituation
+            .iter()
+            .position(|h| !(h.is_finite() && *h > 0.0 && *h <= 1.0))
+        {
+            return Err(format!("habituation of node {j} outside (0, 1]"));
+        }
+        if self.context.iter().any(|v| !v.is_finite()) {
+            return Err("non-finite context".into());
+        }
+        if self.graph.node_count() != n {
+            return Err(format!(
+                "graph has {} nodes, weights {n}",
+                self.graph.node_count()
+            ));
+        }
+        self.graph.check()?;
+        self.labels.validate(n)?;
+        if n > self.params.max_nodes {
+            return Err(format!(
+                "{n} nodes exceed max_nodes {}",
+                self.params.max_nodes
+            ));
+        }
+        Ok(())
+    }
+
+    pub fn check_input(&self, x: &[f64]) -> Result<(), DataError> {
+        check_row(0, x, self.dim)
+    }
+}

@@ -1,0 +1,113 @@
+//! The distance kernels of the BMU scan. Fixed accumulation order, so results never depend on threads.
+
+/// Squared Euclidean distance with eight independent accumulators (vectorises well, fixed order).
+#[inline]
+pub(crate) fn squared_distance(a: &[f64], b: &[f64]) -> f64 {
+    debug_assert_eq!(a.len(), b.len());
+    let mut acc = [0.0f64; 8];
+    let chunks_a = a.chunks_exact(8);
+    let chunks_b = b.chunks_exact(8);
+    let rest_a = chunks_a.remainder();
+    let rest_b = chunks_b.remainder();
+    for (ca, cb) in chunks_a.zip(chunks_b) {
+        for i in 0..8 {
+            let d = ca[i] - cb[i];
+            acc[i] += d * d;
+        }
+    }
+    let mut tail = 0.0;
+    for (x, y) in rest_a.iter().zip(rest_b) {
+        let d = x - y;
+        tail += d * d;
+    }
+    ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7])) + tail
+}
+
+/// Euclidean distance, `sqrt(sum((a - b)^2))`.
+#[inline]
+pub(crate) fn distance(a: &[f64], b: &[f64]) -> f64 {
+    squared_distance(a, b).sqrt()
+}
+
+/// The two nearest rows of `rows` (row-major, `dim` wide) to `x` by squared Euclidean distance.
+/// Ties go to the lowest id. Returns ((best, best_sq), (second, second_sq)); second is best when only one row.
+#[inline]
+pub(crate) fn two_nearest(rows: &[f64], dim: usize, x: &[f64]) -> ((usize, f64), (usize, f64)) {
+    let mut best = (0usize, f64::INFINITY);
+    let mut second = (0usize, f64::INFINITY);
+    for (j, w) in rows.chunks_exact(dim).enumerate() {
+        let d = squared_distance(x, w);
+        if d < best.1 {
+            second = best;
+            best = (j, d);
+        } else if d < second.1 {
+            second = (j, d);
+        }
+    }
+    if second.1 == f64::INFINITY {
+        second = best;
+    }
+    (best, second)
+}
+
+/// Gamma-GWR distance of one node: `sum_k alpha_k ||q_k - node_k||` over the K+1 levels.
+#[inline]
+pub(crate) fn context_distance(query: &[f64], node: &[f64], dim: usize, alphas: &[f64]) -> f64 {
+    let mut total = 0.0;
+    for (k, &alpha) in alphas.iter().enumerate() {
+        let span = k * dim..(k + 1) * dim;
+        total += alpha * distance(&query[span.clone()], &node[span]);
+    }
+    total
+}
+
+/// The two nearest nodes by the Gamma-GWR distance. `nodes` holds (K+1)*dim values a node.
+#[inline]
+pub(crate) fn two_nearest_context(
+    nodes: &[f64],
+    dim: usize,
+    alphas: &[f64],
+    query: &[f64],
+) -> ((usize, f64), (usize, f64)) {
+    let stride = dim * alphas.len();
+    let mut best = (0usize, f64::INFINITY);
+    let mut second = (0usize, f64::INFINITY);
+    for (j, node) in nodes.chunks_exact(stride).enumerate() {
+        let d = context_distance(query, node, dim, alphas);
+        if d < best.1 {
+            second = best;
+            best = (j, d);
+        } else if d < second.1 {
+            second = (j, d);
+        }
+    }
+    if second.1 == f64::INFINITY {
+        second = best;
+    }
+    (best, second)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn squared_distance_matches_naive_for_every_length() {
+        for len in 0..40 {
+            let a: Vec<f64> = (0..len).map(|i| (i as f64 * 0.37).sin()).collect();
+            let b: Vec<f64> = (0..len).map(|i| (i as f64 * 0.11).cos()).collect();
+            let naive: f64 = a.iter().zip(&b).map(|(x, y)| (x - y) * (x - y)).sum();
+            assert!(
+                (squared_distance(&a, &b) - naive).abs() < 1e-12,
+                "len {len}"
+            );
+        }
+    }
+
+    #[test]
+    fn two_nearest_breaks_ties_to_lowest_id() {
+        let rows = [1.0, 0.0, -1.0, 0.0, 1.0, 0.0];
+        let ((b, _), (s, _)) = two_nearest(&rows, 2, &[0.0, 0.0]);
+        assert_eq!((b, s), (0, 1));
+    }
+}

@@ -1,0 +1,288 @@
+//! Epoch training over a data set or a set of sequences, with per-epoch metrics and a progress callback.
+
+use ndarray::ArrayView2;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{check_row, DataError};
+use crate::network::GrowingNetwork;
+
+/// One training sequence: rows = consecutive samples, with optional per-row labels.
+#[derive(Debug, Clone, Copy)]
+pub struct SequenceRef<'a> {
+    /// Samples, one a row.
+    pub data: ArrayView2<'a, f64>,
+    /// A label per row (None = unlabelled), or None for no labels at all.
+    pub labels: Option<&'a [Option<u32>]>,
+}
+
+impl<'a> SequenceRef<'a> {
+    /// An unlabelled sequence.
+    pub fn unlabelled(data: ArrayView2<'a, f64>) -> Self {
+        Self { data, labels: None }
+    }
+    /// A labelled sequence.
+    pub fn labelled(data: ArrayView2<'a, f64>, labels: &'a [Option<u32>]) -> Self {
+        Self {
+            data,
+            labels: Some(labels),
+        }
+    }
+}
+
+/// When the Gamma-GWR's training context returns to zero.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ContextReset {
+    /// At the start of every sequence (a plain data set is one sequence: at each epoch start). Default.
+    #[default]
+    EachSequence,
+    /// Never (the author's code).
+    Never,
+}
+
+/// Options of [`train`].
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct TrainOptions {
+    /// Number of epochs (passes over all sequences). Default 1.
+    pub epochs: usize,
+    /// Context reset policy. Default [`ContextReset::EachSequence`].
+    pub reset: ContextReset,
+    /// Compute the frozen quantization error over the training data after each epoch. Default true.
+    pub evaluate: bool,
+    /// Call [`TrainOptions::finish`]-time pruning (isolated nodes, per-epoch pruning) after the last epoch.
+    /// Default true; false lets a caller continue training later as if uninterrupted.
+    pub finish: bool,
+}
+
+impl Default for TrainOptions {
+    fn default() -> Self {
+        Self {
+            epochs: 1,
+            reset: ContextReset::EachSequence,
+            evaluate: true,
+            finish: true,
+        }
+    }
+}
+
+impl TrainOptions {
+    /// `epochs` epochs, other options default.
+    pub fn epochs(epochs: usize) -> Self {
+        Self {
+            epochs,
+            ..Self::default()
+        }
+    }
+}
+
+/// The metrics of one epoch (algorithms.md section 5), taken after the epoch's end-of-epoch pruning.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpochMetrics {
+    /// 1-based epoch number.
+    pub epoch: usize,
+    /// Nodes at the end of the epoch.
+    pub nodes: usize,
+    /// Edges at the end of the epoch.
+    pub edges: usize,
+    /// The peak node count so far.
+    pub peak_nodes: usize,
+    /// Mean `||x - w_b||` over the training data with the network frozen (NaN when not evaluated).
+    pub quantization_error: f64,
+    /// Mean `||x - w_b||` measured before each update during the epoch.
+    pub online_quantization_error: f64,
+    /// Mean BMU activity exp(-d_b) during the epoch.
+    pub mean_activity: f64,
+    /// Mean h_b at the start of each step (None for GNG).
+    pub mean_habituation: Option<f64>,
+    /// Nodes inserted during the epoch.
+    pub insertions: usize,
+    /// Nodes removed during the epoch (including end-of-epoch pruning).
+    pub removals: usize,
+    /// Edges removed during the epoch.
+    pub edge_removals: usize,
+}
+
+/// Progress of a training run, handed to the callback.
+#[derive(Debug, Clone, Copy)]
+pub struct Progress {
+    /// 1-based epoch.
+    pub epoch: usize,
+    /// Total epochs.
+    pub epochs: usize,
+    /// Samples processed in this epoch.
+    pub samples: usize,
+    /// Samples per epoch.
+    pub samples_per_epoch: usize,
+    /// Current node count.
+    pub nodes: usize,
+}
+
+/// The result of [`train`].
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct TrainReport {
+    /// One entry per epoch.
+    pub epochs: Vec<EpochMetrics>,
+    /// Nodes removed by the end-of-training pruning.
+    pub final_removals: usize,
+    /// Samples processed in all.
+    pub samples: u64,
+}
+
+/// How often (in samples) the progress callback is called.
+pub const PROGRESS_EVERY: usize = 1024;
+
+fn check_sequences(dim: usize, sequences: &[SequenceRef<'_>]) -> Result<usize, DataError> {
+    let mut total = 0;
+    let mut offset = 0;
+    for seq in sequences {
+        if let Some(l) = seq.labels {
+            if l.len() != seq.data.nrows() {
+                return Err(DataError::LabelCount {
+                    rows: seq.data.nrows(),
+                    labels: l.len(),
+                });
+            }
+        }
+        if seq.data.ncols() != dim {
+            return Err(DataError::Dimension {
+                row: offset,
+                expected: dim,
+                got: seq.data.ncols(),
+            });
+        }
+        for (r, row) in seq.data.rows().into_iter().enumerate() {
+            for (c, &v) in row.iter().enumerate() {
+                if !v.is_finite() {
+                    return Err(DataError::NonFinite {
+                        row: offset + r,
+                        column: c,
+                        value: v,
+                    });
+                }
+            }
+        }
+        offset += seq.data.nrows();
+        total += seq.data.nrows();
+    }
+    if total == 0 {
+        return Err(DataError::Empty);
+    }
+    Ok(total)
+}
+
+/// Trains `net` for `options.epochs` epochs over `sequences` in the given order, resetting the context
+/// at each sequence start (unless told never to), and returns the per-epoch metrics. All data is checked
+/// first, so a bad row leaves the network untouched.
+pub fn train<N: GrowingNetwork + ?Sized>(
+    net: &mut N,
+    sequences: &[SequenceRef<'_>],
+    options: &TrainOptions,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<TrainReport, DataError> {
+    let per_epoch = check_sequences(net.dim(), sequences)?;
+    let mut report = TrainReport::default();
+    let mut row_buf = vec![0.0; net.dim()];
+    for epoch in 1..=options.epochs {
+        let (mut qe, mut act, mut hab, mut hab_n) = (0.0, 0.0, 0.0, 0usize);
+        let (mut ins, mut rem, mut erem, mut done) = (0, 0, 0, 0);
+        for seq in sequences {
+            if options.reset == ContextReset::EachSequence {
+                net.reset_context();
+            }
+            for (r, row) in seq.data.rows().into_iter().enumerate() {
+                let x = match row.as_slice() {
+                    Some(s) => s,
+                    None => {
+                        row_buf
+                            .iter_mut()
+                            .zip(row.iter())
+                            .for_each(|(d, s)| *d = *s);
+                        &row_buf
+                    }
+                };
+                let label = seq.labels.and_then(|l| l[r]);
+                let step = net.partial_fit(x, label)?;
+                qe += step.quantization_error;
+                act += step.activity;
+                if let Some(h) = step.habituation {
+                    hab += h;
+                    hab_n += 1;
+                }
+                ins += step.inserted.is_some() as usize;
+                rem += step.removed_nodes;
+                erem += step.removed_edges;
+                done += 1;
+                if done % PROGRESS_EVERY == 0 {
+                    progress(Progress {
+                        epoch,
+                        epochs: options.epochs,
+                        samples: done,
+                        samples_per_epoch: per_epoch,
+                        nodes: net.node_count(),
+                    });
+                }
+            }
+        }
+        let end = net.end_epoch();
+        erem += end.edges;
+        rem += end.nodes;
+        let quantization_error = if options.evaluate {
+            frozen_error(net, sequences)?
+        } else {
+            f64::NAN
+        };
+        report.epochs.push(EpochMetrics {
+            epoch,
+            nodes: net.node_count(),
+            edges: net.edge_count(),
+            peak_nodes: net.peak_nodes(),
+            quantization_error,
+            online_quantization_error: qe / done as f64,
+            mean_activity: act / done as f64,
+            mean_habituation: (hab_n > 0).then(|| hab / hab_n as f64),
+            insertions: ins,
+            removals: rem,
+            edge_removals: erem,
+        });
+        report.samples += done as u64;
+        progress(Progress {
+            epoch,
+            epochs: options.epochs,
+            samples: done,
+            samples_per_epoch: per_epoch,
+            nodes: net.node_count(),
+        });
+    }
+    if options.finish {
+        report.final_removals = net.finish_training().nodes;
+    }
+    Ok(report)
+}
+
+/// Mean frozen `||x - w_b||` over all sequences, each read from a zero context.
+pub fn frozen_error<N: GrowingNetwork + ?Sized>(
+    net: &N,
+    sequences: &[SequenceRef<'_>],
+) -> Result<f64, DataError> {
+    let mut total = 0.0;
+    let mut count = 0usize;
+    for seq in sequences {
+        for b in net.bmu_sequence(seq.data)? {
+            total += b.quantization_error;
+            count += 1;
+        }
+    }
+    if count == 0 {
+        return Err(DataError::Empty);
+    }
+    Ok(total / count as f64)
+}
+
+/// Checks one row against a network's dimension (for callers that feed rows themselves).
+pub fn check_sample<N: GrowingNetwork + ?Sized>(
+    net: &N,
+    row: usize,
+    x: &[f64],
+) -> Result<(), DataError> {
+    check_row(row, x, net.dim())
+}
