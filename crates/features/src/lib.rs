@@ -16,6 +16,7 @@ pub mod projection;
 mod raster;
 pub mod silhouette;
 pub mod skeleton;
+pub mod synth;
 
 pub use error::{FeatureError, Result};
 pub use layout::{Layout, COMMON13};

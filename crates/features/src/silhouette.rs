@@ -18,7 +18,7 @@ use crate::raster;
 use crate::skeleton::{check_frame, SkeletonSequence};
 
 /// Silhouette parameters. `Default`: 180 x 144 pixels (the Weizmann resolution of the chapter), front view,
-/// limb radius 0.11, trunk radius 0.25 and head radius 0.22 torso lengths, margin 4 pixels.
+/// limb radius 0.13, trunk radius 0.25 and head radius 0.22 torso lengths, margin 4 pixels.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SilhouetteConfig {
     /// Image width in pixels.
@@ -27,7 +27,7 @@ pub struct SilhouetteConfig {
     pub height: u32,
     /// Plane drawn.
     pub view: View,
-    /// Radius of the limb capsules, in torso lengths (about 5.5 cm for a 50 cm torso).
+    /// Radius of the limb capsules, in torso lengths (about 6.5 cm for a 50 cm torso).
     pub limb_radius: f64,
     /// Radius of the neck-to-hip capsule, in torso lengths.
     pub trunk_radius: f64,
@@ -43,7 +43,7 @@ impl Default for SilhouetteConfig {
             width: 180,
             height: 144,
             view: View::Front,
-            limb_radius: 0.11,
+            limb_radius: 0.13,
             trunk_radius: 0.25,
             head_radius: 0.22,
             margin: 4.0,
