@@ -32,6 +32,7 @@
 #![warn(missing_docs)]
 
 mod batch;
+pub mod config;
 mod engine;
 pub mod error;
 pub mod gamma_gwr;
@@ -46,6 +47,7 @@ pub mod step;
 pub mod train;
 
 pub use batch::bmu_batch;
+pub use config::{ConfigError, NetworkConfig};
 pub use error::{DataError, ParamError, SnapshotError, SomError};
 pub use gamma_gwr::{ContextRule, GammaGwr, GammaGwrParams};
 pub use gng::{Gng, GngParams};
