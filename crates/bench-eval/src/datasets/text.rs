@@ -1,0 +1,121 @@
+//! Small, panic-free helpers for reading text dataset files: UTF-8 checks with a line and column, numbered
+//! lines, numbers that name their position, gzip.
+
+use std::io::Read;
+use std::path::Path;
+
+use super::LoadError;
+
+/// Reads a whole file, naming it (as `display`) in the error.
+pub(crate) fn read_bytes(path: &Path, display: &str) -> Result<Vec<u8>, LoadError> {
+    std::fs::read(path).map_err(|source| LoadError::Io {
+        file: display.to_string(),
+        source,
+    })
+}
+
+/// Checks that `bytes` are UTF-8; an invalid byte is reported with its 1-based line and column.
+pub(crate) fn to_str<'a>(bytes: &'a [u8], file: &str) -> Result<&'a str, LoadError> {
+    match std::str::from_utf8(bytes) {
+        Ok(text) => Ok(text),
+        Err(error) => {
+            let valid = &bytes[..error.valid_up_to()];
+            let line = valid.iter().filter(|&&b| b == b'\n').count() + 1;
+            let line_start = valid.iter().rposition(|&b| b == b'\n').map_or(0, |p| p + 1);
+            let column = valid.len() - line_start + 1;
+            let bad = bytes
+                .get(error.valid_up_to())
+                .map_or(String::new(), |b| format!("byte 0x{b:02x}"));
+            Err(LoadError::Parse {
+                file: file.to_string(),
+                line,
+                column,
+                expected: "UTF-8 text".to_string(),
+                got: bad,
+            })
+        }
+    }
+}
+
+/// The lines of `text`, numbered from 1, without their `\n` or `\r\n` ending.
+pub(crate) fn numbered_lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
+    text.split('\n')
+        .enumerate()
+        .map(|(index, line)| (index + 1, line.strip_suffix('\r').unwrap_or(line)))
+}
+
+/// Shortens a field for an error message so that a garbled megabyte line does not flood the terminal.
+pub(crate) fn excerpt(field: &str) -> String {
+    const MAX: usize = 40;
+    if field.chars().count() <= MAX {
+        field.to_string()
+    } else {
+        let head: String = field.chars().take(MAX).collect();
+        format!("{head}...")
+    }
+}
+
+/// Parses a finite decimal number (NaN and infinities are refused) at a named line and column.
+pub(crate) fn number(
+    field: &str,
+    file: &str,
+    line: usize,
+    column: usize,
+) -> Result<f64, LoadError> {
+    let trimmed = field.trim();
+    match trimmed.parse::<f64>() {
+        Ok(value) if value.is_finite() => Ok(value),
+        _ => Err(LoadError::Parse {
+            file: file.to_string(),
+            line,
+            column,
+            expected: "a finite number".to_string(),
+            got: excerpt(trimmed),
+        }),
+    }
+}
+
+/// Parses a non-negative integer at a named line and column.
+pub(crate) fn integer(
+    field: &str,
+    file: &str,
+    line: usize,
+    column: usize,
+) -> Result<u64, LoadError> {
+    let trimmed = field.trim();
+    trimmed.parse::<u64>().map_err(|_| LoadError::Parse {
+        file: file.to_string(),
+        line,
+        column,
+        expected: "a non-negative integer".to_string(),
+        got: excerpt(trimmed),
+    })
+}
+
+/// Splits a comma-separated line into fields, allowing one trailing comma (an empty last field).
+pub(crate) fn comma_fields(line: &str) -> Vec<&str> {
+    let line = line.strip_suffix(',').unwrap_or(line);
+    line.split(',').collect()
+}
+
+/// Decompresses a gzip stream, reporting a truncated or garbled stream as a format error.
+pub(crate) fn gunzip(bytes: &[u8], file: &str) -> Result<Vec<u8>, LoadError> {
+    let mut decoder = flate2::read::GzDecoder::new(bytes);
+    let mut out = Vec::with_capacity(bytes.len() * 4);
+    decoder
+        .read_to_end(&mut out)
+        .map_err(|error| LoadError::Format {
+            file: file.to_string(),
+            message: format!("not a complete gzip stream ({error})"),
+        })?;
+    Ok(out)
+}
+
+/// Parses a number from a fixed-width run of digits in a file name (`s07` -> 7).
+pub(crate) fn two_digits(text: &str, prefix: char) -> Option<u32> {
+    let rest = text.strip_prefix(prefix)?;
+    if rest.is_empty() || !rest.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    rest.parse().ok()
+}
