@@ -26,7 +26,7 @@
 //! | [`utkinect`] | UTKinect-Action3D, 20 joints, segments by label | m | 30 Hz (ids index the video) |
 //! | [`kinect_v2`] | Kinect v2 body CSV (KIMORE raw), 25 joints | m | 30 Hz |
 //! | [`generic_csv`] | the project's skeleton CSV, any layout | as given | as given |
-//! | [`weizmann`] | Weizmann masks (`classification_masks.mat`, PNG folders) | pixels | 25 Hz |
+//! | [`weizmann`] | Weizmann masks (`classification_masks.mat`, PNG folders) | pixels | 50 Hz |
 //! | [`kth`] | KTH frames (PNG folders, `00sequences.txt`) | pixels | 25 Hz |
 
 use std::path::{Path, PathBuf};
@@ -35,11 +35,19 @@ use features::layout::Layout;
 use ndarray::{Array2, Array3};
 
 pub mod cad60;
+pub mod generic_csv;
+mod images;
 pub mod iris;
+pub mod kinect_v2;
+pub mod kth;
 pub mod manifest;
+pub mod mat5;
+pub mod msr_action3d;
 pub mod sha256;
 mod text;
 pub mod ui_prmd;
+pub mod utkinect;
+pub mod weizmann;
 
 /// The environment variable naming the folder that holds one sub-folder per dataset.
 pub const DATASETS_ENV: &str = "SOM_DATASETS";
@@ -119,6 +127,16 @@ impl Sequence {
     /// The number of joints.
     pub fn joints(&self) -> usize {
         self.positions.shape()[1]
+    }
+
+    /// The positions as a checked [`features::SkeletonSequence`] (joint count of the layout, finite values,
+    /// confidence in `[0, 1]`), for the feature functions.
+    pub fn skeleton(&self) -> features::Result<features::SkeletonSequence> {
+        features::SkeletonSequence::new(
+            self.layout,
+            self.positions.clone(),
+            self.confidence.clone(),
+        )
     }
 
     /// The positions converted to metres (same shape and axes).
@@ -467,6 +485,11 @@ pub fn how_to_get(name: &str) -> &'static str {
         "iris" => iris::HOW_TO_GET,
         "cad60" => cad60::HOW_TO_GET,
         "ui-prmd" => ui_prmd::HOW_TO_GET,
+        "msr-action3d" => msr_action3d::HOW_TO_GET,
+        "utkinect" => utkinect::HOW_TO_GET,
+        "kinect-v2" => kinect_v2::HOW_TO_GET,
+        "weizmann" => weizmann::HOW_TO_GET,
+        "kth" => kth::HOW_TO_GET,
         _ => "unknown dataset",
     }
 }
@@ -501,6 +524,19 @@ pub fn survey(root: &Path) -> Vec<DatasetStatus> {
                 "iris" => iris::load(&path).map(|t| (t.summary(), Vec::new())),
                 "cad60" => cad60::load(&path).map(|d| (d.summary(), skip_problems(&d.skipped))),
                 "ui-prmd" => ui_prmd::load(&path).map(|d| (d.summary(), skip_problems(&d.skipped))),
+                "msr-action3d" => {
+                    msr_action3d::load(&path).map(|d| (d.summary(), skip_problems(&d.skipped)))
+                }
+                "utkinect" => {
+                    utkinect::load(&path).map(|d| (d.summary(), skip_problems(&d.skipped)))
+                }
+                "kinect-v2" => {
+                    kinect_v2::load(&path).map(|d| (d.summary(), skip_problems(&d.skipped)))
+                }
+                "weizmann" => {
+                    weizmann::load(&path).map(|d| (d.summary(), skip_problems(&d.skipped)))
+                }
+                "kth" => kth::load(&path).map(|d| (d.summary(), skip_problems(&d.skipped))),
                 _ => Ok((Counts::default(), Vec::new())),
             };
             match result {

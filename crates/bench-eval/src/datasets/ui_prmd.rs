@@ -122,10 +122,19 @@ pub fn forward_kinematics(positions: ArrayView2<f64>, angles: ArrayView2<f64>) -
     if positions.dim() != angles.dim() || positions.ncols() != 3 * JOINTS {
         return Array3::zeros((0, JOINTS, 3));
     }
+    // Contiguous copies, so that the loop indexes plain slices (cheap even in unoptimised test builds).
+    let positions = positions.as_standard_layout();
+    let angles = angles.as_standard_layout();
+    let (Some(positions), Some(angles)) = (positions.as_slice(), angles.as_slice()) else {
+        return Array3::zeros((0, JOINTS, 3));
+    };
     let mut out = Vec::with_capacity(frames * JOINTS * 3);
     let mut global = [[[0.0; 3]; 3]; JOINTS];
     let mut absolute = [[0.0; 3]; JOINTS];
-    for (p_row, a_row) in positions.rows().into_iter().zip(angles.rows()) {
+    for (p_row, a_row) in positions
+        .chunks_exact(3 * JOINTS)
+        .zip(angles.chunks_exact(3 * JOINTS))
+    {
         for joint in 0..JOINTS {
             let p = [p_row[3 * joint], p_row[3 * joint + 1], p_row[3 * joint + 2]];
             let r = rotation(a_row[3 * joint], a_row[3 * joint + 1], a_row[3 * joint + 2]);

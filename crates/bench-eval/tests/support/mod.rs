@@ -141,3 +141,94 @@ pub fn png(width: u32, height: u32, f: &dyn Fn(u32, u32) -> u8) -> Vec<u8> {
         .expect("encode png");
     out.into_inner()
 }
+
+/// A MAT v5 data element: tag, data, padding to 8 bytes (little-endian).
+pub fn mat_element(kind: u32, data: &[u8]) -> Vec<u8> {
+    let mut out = Vec::new();
+    out.extend_from_slice(&kind.to_le_bytes());
+    out.extend_from_slice(&(data.len() as u32).to_le_bytes());
+    out.extend_from_slice(data);
+    while out.len() % 8 != 0 {
+        out.push(0);
+    }
+    out
+}
+
+/// A MAT v5 small data element (at most 4 bytes of data packed into the tag's 8 bytes).
+pub fn mat_small_element(kind: u32, data: &[u8]) -> Vec<u8> {
+    assert!(data.len() <= 4);
+    let mut out = Vec::new();
+    out.extend_from_slice(&(((data.len() as u32) << 16) | kind).to_le_bytes());
+    out.extend_from_slice(data);
+    out.resize(8, 0);
+    out
+}
+
+fn mat_header(flags: u32, dims: &[i32], name: &str) -> Vec<u8> {
+    let mut out = mat_element(6, &[flags.to_le_bytes(), 0u32.to_le_bytes()].concat());
+    let dims: Vec<u8> = dims.iter().flat_map(|d| d.to_le_bytes()).collect();
+    out.extend(mat_element(5, &dims));
+    out.extend(mat_element(1, name.as_bytes()));
+    out
+}
+
+/// A logical `h x w x f` array (class uint8 with the logical flag), column-major `data`, as a full
+/// `miMATRIX` element.
+pub fn mat_logical(name: &str, dims: [usize; 3], data: &[u8]) -> Vec<u8> {
+    let mut body = mat_header(
+        9 | 0x0200,
+        &[dims[0] as i32, dims[1] as i32, dims[2] as i32],
+        name,
+    );
+    body.extend(mat_element(2, data));
+    mat_element(14, &body)
+}
+
+/// A double `rows x cols` array as a full `miMATRIX` element.
+pub fn mat_double(name: &str, rows: usize, cols: usize, data: &[f64]) -> Vec<u8> {
+    let mut body = mat_header(6, &[rows as i32, cols as i32], name);
+    let bytes: Vec<u8> = data.iter().flat_map(|v| v.to_le_bytes()).collect();
+    body.extend(mat_element(9, &bytes));
+    mat_element(14, &body)
+}
+
+/// A 1x1 struct variable whose fields are full `miMATRIX` elements (written with empty names).
+pub fn mat_struct(name: &str, fields: &[(&str, Vec<u8>)]) -> Vec<u8> {
+    let mut body = mat_header(2, &[1, 1], name);
+    let length = 32usize;
+    body.extend(mat_small_element(5, &(length as i32).to_le_bytes()));
+    let mut names = Vec::new();
+    for (field, _) in fields {
+        let mut n = field.as_bytes().to_vec();
+        n.resize(length, 0);
+        names.extend(n);
+    }
+    body.extend(mat_element(1, &names));
+    for (_, value) in fields {
+        body.extend_from_slice(value);
+    }
+    mat_element(14, &body)
+}
+
+/// A MAT v5 file of the given top-level elements; `compressed` wraps each in a zlib `miCOMPRESSED`.
+pub fn mat_file(elements: &[Vec<u8>], compressed: bool) -> Vec<u8> {
+    let mut out = b"MATLAB 5.0 MAT-file, Platform: test, Created on: today".to_vec();
+    out.resize(116, b' ');
+    out.extend_from_slice(&[0u8; 8]);
+    out.extend_from_slice(&0x0100u16.to_le_bytes());
+    out.extend_from_slice(b"IM");
+    for element in elements {
+        if compressed {
+            let mut encoder =
+                flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::default());
+            encoder.write_all(element).expect("zlib");
+            let packed = encoder.finish().expect("zlib");
+            out.extend_from_slice(&15u32.to_le_bytes());
+            out.extend_from_slice(&(packed.len() as u32).to_le_bytes());
+            out.extend(packed);
+        } else {
+            out.extend_from_slice(element);
+        }
+    }
+    out
+}

@@ -1,0 +1,387 @@
+//! The project's generic skeleton CSV, for anyone's own recordings (Kinect, OpenPose, MediaPipe converted).
+//!
+//! One file, or a folder of `*.csv` files, each with a header row `sequence,subject,label,frame,` then
+//! `<joint>.x,<joint>.y,<joint>.z` for every joint of a named layout (a trailing comma is allowed). Joint
+//! names are compared ignoring case, `_`, `-` and spaces, so `LeftShoulder.x` matches `left_shoulder`. The
+//! layout is given ([`Options::layout`]) or inferred: the layout whose joint names are exactly the header's,
+//! in the same order, or else in any order (the columns are then reordered). `label` may be empty
+//! (unlabelled). Rows of one sequence are consecutive and ordered by increasing frame; a sequence's subject
+//! and label do not change between its rows.
+
+use std::path::Path;
+
+use features::layout::Layout;
+use ndarray::Array3;
+
+use super::text::{comma_fields, excerpt, integer, number, numbered_lines, read_bytes, to_str};
+use super::{display_path, find_files, Dataset, LoadError, Sequence, Units};
+
+/// How to read generic CSV files.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Options {
+    /// The joint layout; `None` infers it from the joint names.
+    pub layout: Option<Layout>,
+    /// Frames per second of the recording (default 30).
+    pub frame_rate: f64,
+    /// The unit of the coordinates (default metres).
+    pub units: Units,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            layout: None,
+            frame_rate: 30.0,
+            units: Units::Metres,
+        }
+    }
+}
+
+fn normalise(name: &str) -> String {
+    name.chars()
+        .filter(|c| !matches!(c, '_' | '-' | ' '))
+        .flat_map(char::to_lowercase)
+        .collect()
+}
+
+/// For each joint of `layout` (in its order), the index of the header joint that holds it; `None` if the
+/// header's joints are not exactly the layout's.
+fn column_order(layout: Layout, header_joints: &[String]) -> Option<Vec<usize>> {
+    let names = layout.names();
+    if names.len() != header_joints.len() {
+        return None;
+    }
+    names
+        .iter()
+        .map(|name| {
+            let key = normalise(name);
+            header_joints.iter().position(|h| *h == key)
+        })
+        .collect()
+}
+
+/// The layout and column order for a header's joints (normalised names).
+fn resolve_layout(
+    given: Option<Layout>,
+    header_joints: &[String],
+    file: &str,
+) -> Result<(Layout, Vec<usize>), LoadError> {
+    let identity: Vec<usize> = (0..header_joints.len()).collect();
+    if let Some(layout) = given {
+        return column_order(layout, header_joints)
+            .map(|order| (layout, order))
+            .ok_or_else(|| LoadError::Format {
+                file: file.to_string(),
+                message: format!(
+                    "header joints are not those of layout {} ({})",
+                    layout.name(),
+                    layout.names().join(", ")
+                ),
+            });
+    }
+    let mut in_order = Vec::new();
+    let mut any_order = Vec::new();
+    for layout in Layout::ALL {
+        if let Some(order) = column_order(layout, header_joints) {
+            if order == identity {
+                in_order.push((layout, order));
+            } else {
+                any_order.push((layout, order));
+            }
+        }
+    }
+    let candidates = if in_order.is_empty() {
+        any_order
+    } else {
+        in_order
+    };
+    match candidates.len() {
+        1 => Ok(candidates
+            .into_iter()
+            .next()
+            .unwrap_or((Layout::Common13, identity))),
+        0 => Err(LoadError::Format {
+            file: file.to_string(),
+            message: format!(
+                "header joints match no layout ({}); name them as one of the layouts",
+                Layout::ALL.map(|l| l.name()).join(", ")
+            ),
+        }),
+        _ => Err(LoadError::Format {
+            file: file.to_string(),
+            message: format!(
+                "header joints fit several layouts ({}); give the layout",
+                candidates
+                    .iter()
+                    .map(|(l, _)| l.name())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        }),
+    }
+}
+
+/// Parses one generic CSV file into its sequences (in file order).
+pub fn parse(bytes: &[u8], file: &str, options: &Options) -> Result<Vec<Sequence>, LoadError> {
+    let text = to_str(bytes, file)?;
+    let mut lines = numbered_lines(text).filter(|(_, l)| !l.trim().is_empty());
+    let Some((header_line, header)) = lines.next() else {
+        return Err(LoadError::Format {
+            file: file.to_string(),
+            message: "empty file: expected a header sequence,subject,label,frame,<joint>.x,..."
+                .to_string(),
+        });
+    };
+    let columns: Vec<&str> = comma_fields(header.trim())
+        .into_iter()
+        .map(str::trim)
+        .collect();
+    let fixed = ["sequence", "subject", "label", "frame"];
+    for (index, expected) in fixed.iter().enumerate() {
+        if columns.get(index).map(|c| c.to_ascii_lowercase()) != Some(expected.to_string()) {
+            return Err(LoadError::Parse {
+                file: file.to_string(),
+                line: header_line,
+                column: index + 1,
+                expected: format!("the column name '{expected}'"),
+                got: excerpt(columns.get(index).copied().unwrap_or("")),
+            });
+        }
+    }
+    let coordinate_columns = &columns[fixed.len()..];
+    if coordinate_columns.is_empty() || coordinate_columns.len() % 3 != 0 {
+        return Err(LoadError::Shape {
+            file: file.to_string(),
+            line: header_line,
+            expected: "<joint>.x,<joint>.y,<joint>.z columns after frame".to_string(),
+            got: format!("{} coordinate columns", coordinate_columns.len()),
+        });
+    }
+    let mut header_joints = Vec::new();
+    for (index, triple) in coordinate_columns.chunks(3).enumerate() {
+        let mut joint = None;
+        for (axis, column) in triple.iter().enumerate() {
+            let suffix = [".x", ".y", ".z"][axis];
+            let column_number = fixed.len() + 3 * index + axis + 1;
+            let name = column
+                .strip_suffix(suffix)
+                .or_else(|| column.strip_suffix(&suffix.to_ascii_uppercase()));
+            let bad = || LoadError::Parse {
+                file: file.to_string(),
+                line: header_line,
+                column: column_number,
+                expected: format!("<joint>{suffix} (the same joint as the column before)"),
+                got: excerpt(column),
+            };
+            let name = name.filter(|n| !n.is_empty()).ok_or_else(bad)?;
+            match &joint {
+                None => joint = Some(normalise(name)),
+                Some(previous) if *previous == normalise(name) => {}
+                Some(_) => return Err(bad()),
+            }
+        }
+        header_joints.push(joint.unwrap_or_default());
+    }
+    let (layout, order) = resolve_layout(options.layout, &header_joints, file)?;
+    let joints = order.len();
+    let width = fixed.len() + 3 * joints;
+
+    struct Building {
+        id: String,
+        subject: u32,
+        label: Option<String>,
+        last_frame: u64,
+        values: Vec<f64>,
+        frames: usize,
+    }
+    let mut done: Vec<Building> = Vec::new();
+    let mut current: Option<Building> = None;
+    let mut row = vec![0.0; 3 * joints];
+    for (line_number, line) in lines {
+        let fields: Vec<&str> = comma_fields(line.trim())
+            .into_iter()
+            .map(str::trim)
+            .collect();
+        if fields.len() != width {
+            return Err(LoadError::Shape {
+                file: file.to_string(),
+                line: line_number,
+                expected: format!("{width} comma-separated values"),
+                got: fields.len().to_string(),
+            });
+        }
+        let id = fields[0];
+        if id.is_empty() {
+            return Err(LoadError::Parse {
+                file: file.to_string(),
+                line: line_number,
+                column: 1,
+                expected: "a sequence name".to_string(),
+                got: String::new(),
+            });
+        }
+        let subject = integer(fields[1], file, line_number, 2)?;
+        let subject = u32::try_from(subject).map_err(|_| LoadError::Parse {
+            file: file.to_string(),
+            line: line_number,
+            column: 2,
+            expected: "a subject number below 2^32".to_string(),
+            got: excerpt(fields[1]),
+        })?;
+        let label = (!fields[2].is_empty()).then(|| fields[2].to_string());
+        let frame = integer(fields[3], file, line_number, 4)?;
+        for (index, field) in fields[fixed.len()..].iter().enumerate() {
+            row[index] = number(field, file, line_number, fixed.len() + index + 1)?;
+        }
+        let continues = current.as_ref().is_some_and(|c| c.id == id);
+        if !continues {
+            if done.iter().any(|d| d.id == id) {
+                return Err(LoadError::Parse {
+                    file: file.to_string(),
+                    line: line_number,
+                    column: 1,
+                    expected: "the rows of one sequence to be consecutive".to_string(),
+                    got: excerpt(id),
+                });
+            }
+            if let Some(finished) = current.take() {
+                done.push(finished);
+            }
+            current = Some(Building {
+                id: id.to_string(),
+                subject,
+                label: label.clone(),
+                last_frame: frame,
+                values: Vec::new(),
+                frames: 0,
+            });
+        } else if let Some(c) = current.as_mut() {
+            if frame <= c.last_frame {
+                return Err(LoadError::Parse {
+                    file: file.to_string(),
+                    line: line_number,
+                    column: 4,
+                    expected: format!("a frame above {}", c.last_frame),
+                    got: excerpt(fields[3]),
+                });
+            }
+            if c.subject != subject || c.label != label {
+                return Err(LoadError::Parse {
+                    file: file.to_string(),
+                    line: line_number,
+                    column: if c.subject != subject { 2 } else { 3 },
+                    expected: "the same subject and label on every row of a sequence".to_string(),
+                    got: excerpt(if c.subject != subject {
+                        fields[1]
+                    } else {
+                        fields[2]
+                    }),
+                });
+            }
+            c.last_frame = frame;
+        }
+        if let Some(c) = current.as_mut() {
+            for &source in &order {
+                c.values.extend_from_slice(&row[3 * source..3 * source + 3]);
+            }
+            c.frames += 1;
+        }
+    }
+    done.extend(current);
+    if done.is_empty() {
+        return Err(LoadError::Format {
+            file: file.to_string(),
+            message: "no data rows after the header".to_string(),
+        });
+    }
+    done.into_iter()
+        .map(|b| {
+            let positions =
+                Array3::from_shape_vec((b.frames, joints, 3), b.values).map_err(|e| {
+                    LoadError::Format {
+                        file: file.to_string(),
+                        message: e.to_string(),
+                    }
+                })?;
+            Ok(Sequence {
+                id: b.id,
+                subject: b.subject,
+                label: b.label,
+                layout,
+                frame_rate: options.frame_rate,
+                units: options.units,
+                positions,
+                confidence: None,
+                correct: None,
+                repetition: None,
+            })
+        })
+        .collect()
+}
+
+/// Loads a generic CSV file, or every `*.csv` below a folder. Sequence ids must be unique across files.
+/// The dataset is named after the file or folder.
+pub fn load(path: &Path, options: &Options) -> Result<Dataset, LoadError> {
+    let files = if path.is_dir() {
+        find_files(path, &|name| name.to_ascii_lowercase().ends_with(".csv"))?
+    } else if path.is_file() {
+        vec![path.to_path_buf()]
+    } else {
+        return Err(LoadError::NotFound {
+            dataset: "generic skeleton CSV".to_string(),
+            path: path.to_path_buf(),
+            how_to_get:
+                "give a .csv file or a folder of them (docs/datasets.md, the generic skeleton CSV)"
+                    .to_string(),
+        });
+    };
+    let base = if path.is_dir() {
+        path.to_path_buf()
+    } else {
+        path.parent().unwrap_or(path).to_path_buf()
+    };
+    let mut sequences: Vec<Sequence> = Vec::new();
+    for file in files {
+        let display = display_path(&base, &file);
+        let parsed = parse(&read_bytes(&file, &display)?, &display, options)?;
+        for sequence in parsed {
+            if let Some(layout) = sequences.first().map(|s| s.layout) {
+                if layout != sequence.layout {
+                    return Err(LoadError::Format {
+                        file: display,
+                        message: format!(
+                            "layout {} differs from the {} of the files before",
+                            sequence.layout.name(),
+                            layout.name()
+                        ),
+                    });
+                }
+            }
+            if sequences.iter().any(|s| s.id == sequence.id) {
+                return Err(LoadError::Format {
+                    file: display,
+                    message: format!("sequence {} also appears in an earlier file", sequence.id),
+                });
+            }
+            sequences.push(sequence);
+        }
+    }
+    if sequences.is_empty() {
+        return Err(LoadError::NotFound {
+            dataset: "generic skeleton CSV".to_string(),
+            path: path.to_path_buf(),
+            how_to_get: "no .csv files".to_string(),
+        });
+    }
+    sequences.sort_by(|a, b| a.id.cmp(&b.id));
+    let name = path
+        .file_stem()
+        .and_then(|n| n.to_str())
+        .unwrap_or("generic")
+        .to_string();
+    Ok(Dataset {
+        name,
+        sequences,
+        skipped: Vec::new(),
+    })
+}
