@@ -1240,3 +1240,31 @@ fn real_manifests_verify() {
         assert_eq!(report.ok, sample.len(), "{name}");
     }
 }
+
+#[test]
+fn real_survey_lists_iris_cad60_and_ui_prmd() {
+    let Some(root) = real_root() else { return };
+    let statuses = datasets::survey(&root);
+    for status in &statuses {
+        println!(
+            "{:13} found {:5} counts {:?} problems {}",
+            status.name,
+            status.found,
+            status.counts,
+            status.problems.len()
+        );
+    }
+    let counts = |name: &str| {
+        statuses
+            .iter()
+            .find(|s| s.name == name)
+            .and_then(|s| s.counts)
+            .expect("found and loaded")
+    };
+    assert_eq!(counts("iris").sequences, 150);
+    assert_eq!(
+        (counts("cad60").sequences, counts("cad60").frames),
+        (69, 80_770)
+    );
+    assert_eq!(counts("ui-prmd").sequences, 2000);
+}
