@@ -1,0 +1,468 @@
+//! `bench-eval`: train, inspect and query growing networks; list datasets; run the chapter's protocols.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{anyhow, Result};
+use bench_eval::commands::{run_inspect, run_predict, run_train, TrainArgs};
+use bench_eval::csv::LabelColumn;
+use bench_eval::protocols::{self, Context};
+use clap::{Args, Parser, Subcommand};
+use som_core::{ContextRule, EdgeAging, Init, NetworkConfig, NetworkKind, Pruning};
+
+#[derive(Parser)]
+#[command(
+    name = "bench-eval",
+    version,
+    about = "Growing self-organizing networks for action recognition and assessment"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Train a network on a numeric CSV file and save it.
+    Train(Box<TrainCmd>),
+    /// Summarise a saved network (--json for every node, edge, habituation and label).
+    Inspect {
+        /// The model file.
+        model: PathBuf,
+        /// Print everything as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// BMU, distance, activity and label for each row of a CSV file.
+    Predict {
+        /// The model file.
+        model: PathBuf,
+        /// The CSV file.
+        #[arg(long)]
+        input: PathBuf,
+        /// A label column to skip (0-based index or 'last').
+        #[arg(long)]
+        label_column: Option<LabelColumn>,
+    },
+    /// Which datasets are found under SOM_DATASETS (or --dir), their counts, and what is missing.
+    Datasets {
+        /// The dataset root (default: $SOM_DATASETS).
+        #[arg(long)]
+        dir: Option<PathBuf>,
+        /// Verify the files against the checksum manifests in datasets/ (fails on a mismatch).
+        #[arg(long)]
+        check: bool,
+    },
+    /// List the protocols.
+    Protocols,
+    /// Run one protocol.
+    Run(RunCmd),
+    /// Run every protocol (what `cargo xtask reproduce-paper` does).
+    RunAll(RunAllCmd),
+}
+
+#[derive(Args)]
+struct RunOpts {
+    /// Output folder for results files and plots.
+    #[arg(long, default_value = "docs/results")]
+    out: PathBuf,
+    /// A smaller run (for smoke tests).
+    #[arg(long)]
+    quick: bool,
+    /// Seed of every random choice.
+    #[arg(long, default_value_t = 7)]
+    seed: u64,
+    /// The dataset root (default: $SOM_DATASETS).
+    #[arg(long)]
+    datasets: Option<PathBuf>,
+}
+
+#[derive(Args)]
+struct RunCmd {
+    /// Protocol id (see `bench-eval protocols`).
+    protocol: String,
+    /// Also write the metrics as JSON here.
+    #[arg(long)]
+    json: Option<PathBuf>,
+    #[command(flatten)]
+    opts: RunOpts,
+}
+
+#[derive(Args)]
+struct RunAllCmd {
+    #[command(flatten)]
+    opts: RunOpts,
+    /// Only these protocols (comma-separated ids).
+    #[arg(long, value_delimiter = ',')]
+    only: Vec<String>,
+}
+
+#[derive(Args)]
+struct TrainCmd {
+    /// Which network.
+    #[arg(long)]
+    network: Option<NetworkKind>,
+    /// Numeric CSV, with or without a header.
+    #[arg(long)]
+    input: PathBuf,
+    /// A TOML file with network parameters (flags override it).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Label column (0-based index or 'last'); its text labels the samples, empty = unlabelled.
+    #[arg(long)]
+    label_column: Option<LabelColumn>,
+    /// Passes over the data.
+    #[arg(long, default_value_t = 1)]
+    epochs: usize,
+    /// Seed of the initialisation.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Where to save the model (MessagePack).
+    #[arg(long)]
+    out: PathBuf,
+    /// Always show a progress bar (default: on a terminal, for long runs).
+    #[arg(long)]
+    progress: bool,
+    #[command(flatten)]
+    params: ParamFlags,
+}
+
+#[derive(Args, Default)]
+struct ParamFlags {
+    /// a_T (GWR, Gamma-GWR).
+    #[arg(long)]
+    activity_threshold: Option<f64>,
+    /// h_T (GWR, Gamma-GWR).
+    #[arg(long)]
+    firing_threshold: Option<f64>,
+    /// eps_b.
+    #[arg(long)]
+    bmu_learning_rate: Option<f64>,
+    /// eps_n.
+    #[arg(long)]
+    neighbor_learning_rate: Option<f64>,
+    /// tau_b.
+    #[arg(long)]
+    bmu_habituation_rate: Option<f64>,
+    /// tau_n.
+    #[arg(long)]
+    neighbor_habituation_rate: Option<f64>,
+    /// kappa.
+    #[arg(long)]
+    kappa: Option<f64>,
+    /// discrete or closed-form.
+    #[arg(long)]
+    habituation: Option<String>,
+    /// Maximum edge age.
+    #[arg(long)]
+    max_edge_age: Option<u32>,
+    /// Node cap (required, here or in the config).
+    #[arg(long)]
+    max_nodes: Option<usize>,
+    /// K (Gamma-GWR).
+    #[arg(long)]
+    context_depth: Option<usize>,
+    /// beta (Gamma-GWR).
+    #[arg(long)]
+    beta: Option<f64>,
+    /// alpha_0..alpha_K, comma-separated (Gamma-GWR).
+    #[arg(long, value_delimiter = ',')]
+    context_weights: Option<Vec<f64>>,
+    /// gamma-memory or chapter-literal (Gamma-GWR).
+    #[arg(long)]
+    context_rule: Option<String>,
+    /// random-samples, first or bounding-box.
+    #[arg(long)]
+    init: Option<String>,
+    /// bmu or global.
+    #[arg(long)]
+    edge_aging: Option<String>,
+    /// every-step or per-epoch.
+    #[arg(long)]
+    pruning: Option<String>,
+    /// a_dec of the label decay (0 = off).
+    #[arg(long)]
+    label_decay: Option<f64>,
+    /// lambda (GNG).
+    #[arg(long)]
+    insertion_interval: Option<usize>,
+    /// alpha (GNG).
+    #[arg(long)]
+    error_reduction: Option<f64>,
+    /// d (GNG).
+    #[arg(long)]
+    error_decay: Option<f64>,
+}
+
+fn parse_choice<T>(flag: &str, value: &Option<String>, choices: &[(&str, T)]) -> Result<Option<T>>
+where
+    T: Copy,
+{
+    let Some(v) = value else { return Ok(None) };
+    choices
+        .iter()
+        .find(|(name, _)| name == v)
+        .map(|(_, t)| Some(*t))
+        .ok_or_else(|| {
+            anyhow!(
+                "--{flag}: expected one of {}, got '{v}'",
+                choices.iter().map(|c| c.0).collect::<Vec<_>>().join(", ")
+            )
+        })
+}
+
+impl ParamFlags {
+    fn to_config(&self, network: Option<NetworkKind>) -> Result<NetworkConfig> {
+        Ok(NetworkConfig {
+            network,
+            max_nodes: self.max_nodes,
+            activity_threshold: self.activity_threshold,
+            firing_threshold: self.firing_threshold,
+            bmu_learning_rate: self.bmu_learning_rate,
+            neighbor_learning_rate: self.neighbor_learning_rate,
+            bmu_habituation_rate: self.bmu_habituation_rate,
+            neighbor_habituation_rate: self.neighbor_habituation_rate,
+            kappa: self.kappa,
+            habituation: self.habituation.clone(),
+            max_edge_age: self.max_edge_age,
+            init: parse_choice(
+                "init",
+                &self.init,
+                &[
+                    ("random-samples", Init::RandomSamples),
+                    ("first", Init::First),
+                    ("bounding-box", Init::BoundingBox),
+                ],
+            )?,
+            edge_aging: parse_choice(
+                "edge-aging",
+                &self.edge_aging,
+                &[("bmu", EdgeAging::Bmu), ("global", EdgeAging::Global)],
+            )?,
+            pruning: parse_choice(
+                "pruning",
+                &self.pruning,
+                &[
+                    ("every-step", Pruning::EveryStep),
+                    ("per-epoch", Pruning::PerEpoch),
+                ],
+            )?,
+            label_decay: self.label_decay,
+            context_depth: self.context_depth,
+            beta: self.beta,
+            context_weights: self.context_weights.clone(),
+            context_rule: parse_choice(
+                "context-rule",
+                &self.context_rule,
+                &[
+                    ("gamma-memory", ContextRule::GammaMemory),
+                    ("chapter-literal", ContextRule::ChapterLiteral),
+                ],
+            )?,
+            insertion_interval: self.insertion_interval,
+            error_reduction: self.error_reduction,
+            error_decay: self.error_decay,
+        })
+    }
+}
+
+fn print_survey(root: Option<PathBuf>) -> Result<()> {
+    let Some(root) = root else {
+        println!("SOM_DATASETS is not set and no --dir was given: no real dataset is found.");
+        println!("Protocols then run on embedded Iris and on the synthetic motion generator.");
+        for name in bench_eval::datasets::DATASET_NAMES {
+            println!(
+                "  {name:<14} missing; {}",
+                bench_eval::datasets::how_to_get(name)
+            );
+        }
+        return Ok(());
+    };
+    println!("dataset root: {}", root.display());
+    for status in bench_eval::datasets::survey(&root) {
+        match (&status.counts, status.found) {
+            (Some(c), _) => println!(
+                "  {:<14} found: {} sequences, {} frames, {} subjects, {} labels, {} skipped",
+                status.name, c.sequences, c.frames, c.subjects, c.labels, c.skipped
+            ),
+            (None, true) => println!(
+                "  {:<14} found at {} but could not be read",
+                status.name,
+                status.path.display()
+            ),
+            (None, false) => println!("  {:<14} missing; {}", status.name, status.how_to_get),
+        }
+        for problem in status.problems.iter().take(5) {
+            println!("      {problem}");
+        }
+        if status.problems.len() > 5 {
+            println!("      ... and {} more", status.problems.len() - 5);
+        }
+    }
+    Ok(())
+}
+
+fn check_manifests(root: Option<PathBuf>) -> Result<()> {
+    let root = root.ok_or_else(|| {
+        anyhow!("SOM_DATASETS is not set and no --dir was given: nothing to check")
+    })?;
+    let reports = bench_eval::datasets::manifest::verify_all(&root)?;
+    let mut bad = 0;
+    for (name, report) in &reports {
+        println!(
+            "{name:<14} {} files match, {} mismatched, {} missing, {} name-only entries present",
+            report.ok,
+            report.mismatched.len(),
+            report.missing.len(),
+            report.unhashed_present
+        );
+        for f in report.mismatched.iter().take(5) {
+            println!("    mismatch: {f}");
+        }
+        for f in report.missing.iter().take(5) {
+            println!("    missing: {f}");
+        }
+        bad += (!report.is_ok()) as usize;
+    }
+    if reports.is_empty() {
+        println!(
+            "no dataset folder with a manifest found under {}",
+            root.display()
+        );
+    }
+    if bad > 0 {
+        anyhow::bail!("{bad} dataset(s) do not match their manifests");
+    }
+    Ok(())
+}
+
+fn context(opts: &RunOpts) -> Context {
+    Context {
+        datasets: opts
+            .datasets
+            .clone()
+            .or_else(|| std::env::var_os("SOM_DATASETS").map(PathBuf::from)),
+        out_dir: opts.out.clone(),
+        quick: opts.quick,
+        seed: opts.seed,
+        verbose: true,
+    }
+}
+
+fn run() -> Result<()> {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Train(cmd) => {
+            let cmd = *cmd;
+            let args = TrainArgs {
+                input: cmd.input,
+                config: cmd.config,
+                overrides: cmd.params.to_config(cmd.network)?,
+                label_column: cmd.label_column,
+                epochs: cmd.epochs,
+                seed: cmd.seed,
+                out: cmd.out,
+                progress: cmd.progress.then_some(true),
+            };
+            println!("{}", serde_json::to_string_pretty(&run_train(&args)?)?);
+        }
+        Command::Inspect { model, json } => {
+            let v = run_inspect(&model, json)?;
+            if json {
+                println!("{}", serde_json::to_string(&v)?);
+            } else {
+                println!("{}", serde_json::to_string_pretty(&v)?);
+            }
+        }
+        Command::Predict {
+            model,
+            input,
+            label_column,
+        } => {
+            let stdout = std::io::stdout();
+            let mut lock = stdout.lock();
+            run_predict(&model, &input, label_column, &mut lock)?;
+        }
+        Command::Datasets { dir, check } => {
+            let root = dir.or_else(|| std::env::var_os("SOM_DATASETS").map(PathBuf::from));
+            if check {
+                check_manifests(root)?;
+            } else {
+                print_survey(root)?;
+            }
+        }
+        Command::Protocols => {
+            for p in protocols::registry() {
+                println!("{:<24} {}", p.id, p.title);
+            }
+        }
+        Command::Run(cmd) => {
+            let ctx = context(&cmd.opts);
+            let p = protocols::find(&cmd.protocol).ok_or_else(|| {
+                anyhow!(
+                    "unknown protocol '{}'; known: {}",
+                    cmd.protocol,
+                    protocols::registry()
+                        .iter()
+                        .map(|p| p.id)
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            })?;
+            eprintln!("running {} ...", p.id);
+            let (outcome, secs) = protocols::run_one(&p, &ctx)?;
+            eprintln!("{} done in {secs:.1} s", p.id);
+            for r in &outcome.rows {
+                println!(
+                    "{}: {} = {} (chapter: {}; data: {})",
+                    r.protocol, r.measure, r.ours, r.chapter, r.data
+                );
+            }
+            if let Some(path) = cmd.json {
+                std::fs::write(&path, serde_json::to_string_pretty(&outcome.metrics)?)
+                    .map_err(|e| anyhow!("writing {}: {e}", path.display()))?;
+            }
+        }
+        Command::RunAll(cmd) => {
+            let ctx = context(&cmd.opts);
+            match &ctx.datasets {
+                Some(d) => eprintln!("datasets: {}", d.display()),
+                None => eprintln!("datasets: SOM_DATASETS not set; protocols without embedded data use synthetic data"),
+            }
+            let mut failed = Vec::new();
+            for p in protocols::registry() {
+                if !cmd.only.is_empty() && !cmd.only.iter().any(|o| o == p.id) {
+                    continue;
+                }
+                eprintln!("[{}] {} ...", p.id, p.title);
+                match protocols::run_one(&p, &ctx) {
+                    Ok((outcome, secs)) => {
+                        eprintln!("[{}] done in {secs:.1} s", p.id);
+                        for r in &outcome.rows {
+                            eprintln!("    {} = {} (chapter: {})", r.measure, r.ours, r.chapter);
+                        }
+                    }
+                    Err(e) => {
+                        eprintln!("[{}] FAILED: {e:#}", p.id);
+                        failed.push(p.id);
+                    }
+                }
+            }
+            eprintln!("results index: {}", ctx.out_dir.join("README.md").display());
+            if !failed.is_empty() {
+                anyhow::bail!("protocols failed: {}", failed.join(", "));
+            }
+        }
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
