@@ -1,0 +1,768 @@
+//! The architecture file: one TOML document describing a whole hierarchy, parsed into a checked
+//! [`ArchitectureConfig`].
+//!
+//! # Format
+//! ```toml
+//! name = "architecture-a"      # free text, default "hierarchy"
+//! seed = 7                     # seeds initialisation and shuffling, default 0
+//! normalization = "min-max"    # min-max (default) | z-score | none: per-dimension scaling fitted on training data
+//! labelling = "frozen"         # frozen (default) | online: when the top layer's label histograms are counted
+//! decision_interval = 1        # one decision every n ready frames (architecture B: 10), default 1
+//! vote_window = 15             # frames of the streaming sliding-window majority, default 15
+//!
+//! [layers.pose1]               # one table per layer; the name is free except "pose" and "motion"
+//! inputs = ["pose"]            # sources ("pose", "motion") or layer names; `input = "pose"` also works
+//! window = 1                   # q consecutive input vectors per sample, default 1
+//! pool = "concat"              # concat (default) | max | mean: how the q vectors of the window combine
+//! epochs = 1                   # training epochs of this layer, default 1
+//! subsample = 1                # train on every n-th input row, default 1 (gamma-gwr: must be 1)
+//! shuffle = true               # shuffle the training rows (default true; gamma-gwr: must be false)
+//! network = "gwr"              # gwr (default) | gamma-gwr | gng
+//! max_nodes = 500              # required: the node cap
+//! activity_threshold = 0.9     # any other parameter of the network, named as in som-core (snake_case)
+//! ```
+//! Network parameters are those of `som_core::GwrParams`, `GammaGwrParams` (its GWR part written flat in
+//! the same table, beside `context_depth`, `beta`, `context_weights`, `context_rule`) and `GngParams`,
+//! with their defaults; enum values are kebab-case (`init = "first"`, `edge_aging = "global"`,
+//! `pruning = "per-epoch"`, `habituation = { form = "discrete" }`).
+//!
+//! # Rules
+//! Every key is known; each layer has inputs, all of them sources or layers; no cycles; exactly one top
+//! layer (read by no other layer), which carries the labels; below the top no layer sees both the pose and
+//! the motion stream (the two streams meet only at the integration layer); window in 1..=64, epochs and
+//! subsample >= 1; a gamma-gwr layer sees consecutive frames (subsample 1, no shuffling); the network
+//! parameters pass som-core's checks. Each rule has its own [`ConfigError`] variant.
+//!
+//! # Input of a layer at frame t
+//! For window q and inputs `[i_1, .., i_m]`: the vectors of frames `t-q+1 ..= t`, oldest first, each the
+//! concatenation of its inputs' vectors at that frame (a source's normalised value, a layer's BMU weight);
+//! `concat` joins the q frame vectors (q x the inputs' dimension: the chapter's trajectory
+//! concatenation), `max` and `mean` pool them elementwise (the inputs' dimension).
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+use som_core::{GammaGwrParams, GngParams, GwrParams, NetworkKind, NetworkParams};
+use toml::{Table, Value};
+
+use crate::error::ConfigError;
+
+/// The largest window accepted.
+pub const MAX_WINDOW: usize = 64;
+
+/// Per-dimension scaling fitted on the training data.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Normalization {
+    /// `(x - min) / (max - min)` per dimension, so the training data spans [0, 1] (default).
+    #[default]
+    MinMax,
+    /// `(x - mean) / std` per dimension.
+    ZScore,
+    /// No scaling.
+    None,
+}
+
+/// When the top layer's label histograms are counted.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Labelling {
+    /// After training, in one pass over the training data with the whole hierarchy frozen; nodes that no
+    /// labelled frame reached take the label of the nearest labelled node (default). The histograms then
+    /// describe the final prototypes, not the positions the nodes held while they moved.
+    #[default]
+    Frozen,
+    /// During the top layer's training, by som-core's associative matrix (the chapter's description).
+    Online,
+}
+
+/// How the q vectors of a window combine.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Pool {
+    /// Concatenate them (oldest first): the chapter's trajectories (default).
+    #[default]
+    Concat,
+    /// Elementwise maximum.
+    Max,
+    /// Elementwise mean.
+    Mean,
+}
+
+/// One input of a layer.
+#[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Input {
+    /// The normalised pose of each frame.
+    Pose,
+    /// The normalised motion of each frame (pose minus the previous frame's pose).
+    Motion,
+    /// The BMU weight of a layer.
+    Layer(String),
+}
+
+impl Input {
+    /// Parses an input name.
+    pub fn parse(name: &str) -> Input {
+        match name {
+            "pose" => Input::Pose,
+            "motion" => Input::Motion,
+            other => Input::Layer(other.to_string()),
+        }
+    }
+    /// The input's name in the config.
+    pub fn name(&self) -> &str {
+        match self {
+            Input::Pose => "pose",
+            Input::Motion => "motion",
+            Input::Layer(n) => n,
+        }
+    }
+}
+
+/// One layer of the architecture.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LayerConfig {
+    /// The layer's name (not `pose` or `motion`).
+    pub name: String,
+    /// Its inputs, by name: `pose`, `motion` or layer names.
+    pub inputs: Vec<String>,
+    /// q, the number of consecutive input vectors per sample. Default 1 (the chapter's layer 2: 3).
+    pub window: usize,
+    /// How the window's vectors combine. Default [`Pool::Concat`].
+    pub pool: Pool,
+    /// Training epochs. Default 1.
+    pub epochs: usize,
+    /// Train on every n-th input row. Default 1.
+    pub subsample: usize,
+    /// Shuffle the training rows (seeded). Default true for networks without context.
+    pub shuffle: bool,
+    /// The network and its parameters.
+    pub network: NetworkParams,
+}
+
+impl LayerConfig {
+    /// A layer with the defaults.
+    pub fn new(name: &str, inputs: &[&str], network: NetworkParams) -> Self {
+        let context = network.kind() == NetworkKind::GammaGwr;
+        LayerConfig {
+            name: name.to_string(),
+            inputs: inputs.iter().map(|s| s.to_string()).collect(),
+            window: 1,
+            pool: Pool::Concat,
+            epochs: 1,
+            subsample: 1,
+            shuffle: !context,
+            network,
+        }
+    }
+    /// Sets the window q.
+    pub fn window(mut self, q: usize) -> Self {
+        self.window = q;
+        self
+    }
+    /// Sets the epochs.
+    pub fn epochs(mut self, e: usize) -> Self {
+        self.epochs = e;
+        self
+    }
+    /// Sets the training subsampling.
+    pub fn subsample(mut self, s: usize) -> Self {
+        self.subsample = s;
+        self
+    }
+    /// Sets the pooling.
+    pub fn pool(mut self, p: Pool) -> Self {
+        self.pool = p;
+        self
+    }
+    /// The parsed inputs.
+    pub fn parsed_inputs(&self) -> Vec<Input> {
+        self.inputs.iter().map(|s| Input::parse(s)).collect()
+    }
+}
+
+/// A whole architecture. Build with [`ArchitectureConfig::from_toml_str`], a preset
+/// ([`ArchitectureConfig::architecture_a`], [`ArchitectureConfig::architecture_b`]) or by hand; training
+/// calls [`ArchitectureConfig::validate`] first.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ArchitectureConfig {
+    /// Free text.
+    pub name: String,
+    /// Seeds the networks' initialisation and the shuffling.
+    pub seed: u64,
+    /// Input scaling.
+    pub normalization: Normalization,
+    /// Label counting at the top.
+    pub labelling: Labelling,
+    /// One decision every n ready frames (a decision is the majority of the top's labels over them).
+    pub decision_interval: usize,
+    /// Length of the streaming sliding-window majority, in decisions.
+    pub vote_window: usize,
+    /// The layers (any order; the training order is topological, ties by name).
+    pub layers: Vec<LayerConfig>,
+}
+
+const TOP_KEYS: [&str; 7] = [
+    "name",
+    "seed",
+    "normalization",
+    "labelling",
+    "decision_interval",
+    "vote_window",
+    "layers",
+];
+const LAYER_KEYS: [&str; 8] = [
+    "input",
+    "inputs",
+    "window",
+    "pool",
+    "epochs",
+    "subsample",
+    "shuffle",
+    "network",
+];
+
+fn bad(table: &str, key: &str, message: impl Into<String>) -> ConfigError {
+    ConfigError::BadValue {
+        table: table.to_string(),
+        key: key.to_string(),
+        message: message.into(),
+    }
+}
+
+fn get_usize(t: &Table, table: &str, key: &str, default: usize) -> Result<usize, ConfigError> {
+    match t.get(key) {
+        None => Ok(default),
+        Some(Value::Integer(i)) if *i >= 0 => Ok(*i as usize),
+        Some(v) => Err(bad(
+            table,
+            key,
+            format!("expected a non-negative integer, got {v}"),
+        )),
+    }
+}
+
+fn get_enum<T: for<'de> Deserialize<'de>>(
+    t: &Table,
+    table: &str,
+    key: &str,
+    default: T,
+) -> Result<T, ConfigError> {
+    match t.get(key) {
+        None => Ok(default),
+        Some(v) => v
+            .clone()
+            .try_into()
+            .map_err(|e| bad(table, key, format!("{e}"))),
+    }
+}
+
+/// The default parameters of a network kind with a node cap.
+pub fn default_network(kind: NetworkKind, max_nodes: usize) -> NetworkParams {
+    match kind {
+        NetworkKind::Gwr => NetworkParams::Gwr(GwrParams::new(max_nodes)),
+        NetworkKind::GammaGwr => NetworkParams::GammaGwr(GammaGwrParams::new(max_nodes)),
+        NetworkKind::Gng => NetworkParams::Gng(GngParams::new(max_nodes)),
+    }
+}
+
+/// Network parameters as one flat table (the Gamma-GWR's GWR part merged in), without the tag.
+fn flat_params(p: &NetworkParams) -> Table {
+    let value = Value::try_from(p).expect("network parameters serialize to TOML");
+    let mut table = match value {
+        Value::Table(t) => t,
+        _ => Table::new(),
+    };
+    table.remove("network");
+    if let Some(Value::Table(gwr)) = table.remove("gwr") {
+        for (k, v) in gwr {
+            table.insert(k, v);
+        }
+    }
+    table
+}
+
+fn gwr_keys() -> Vec<String> {
+    flat_params(&NetworkParams::Gwr(GwrParams::new(2)))
+        .keys()
+        .cloned()
+        .collect()
+}
+
+fn parse_network(t: &Table, table: &str) -> Result<NetworkParams, ConfigError> {
+    let kind = match t.get("network") {
+        None => NetworkKind::Gwr,
+        Some(Value::String(s)) => s
+            .parse::<NetworkKind>()
+            .map_err(|e| bad(table, "network", e))?,
+        Some(v) => return Err(bad(table, "network", format!("expected a name, got {v}"))),
+    };
+    let max_nodes = match t.get("max_nodes") {
+        None => {
+            return Err(ConfigError::MissingKey {
+                table: table.to_string(),
+                key: "max_nodes".into(),
+            })
+        }
+        Some(Value::Integer(i)) if *i >= 0 => *i as usize,
+        Some(v) => {
+            return Err(bad(
+                table,
+                "max_nodes",
+                format!("expected a non-negative integer, got {v}"),
+            ))
+        }
+    };
+    let mut flat = flat_params(&default_network(kind, max_nodes));
+    let mut allowed: Vec<String> = flat.keys().cloned().collect();
+    if kind == NetworkKind::GammaGwr {
+        allowed.push("context_weights".into());
+    }
+    for (k, v) in t {
+        if LAYER_KEYS.contains(&k.as_str()) {
+            continue;
+        }
+        if !allowed.contains(k) {
+            let mut expected: Vec<&str> = LAYER_KEYS.to_vec();
+            expected.extend(allowed.iter().map(String::as_str));
+            return Err(ConfigError::UnknownKey {
+                table: table.to_string(),
+                key: k.clone(),
+                expected: expected.join(", "),
+            });
+        }
+        // Integers where a float is expected are accepted (`beta = 1`).
+        let v = match (flat.get(k), v) {
+            (Some(Value::Float(_)), Value::Integer(i)) => Value::Float(*i as f64),
+            _ => v.clone(),
+        };
+        flat.insert(k.clone(), v);
+    }
+    let mut out = Table::new();
+    out.insert("network".into(), Value::String(kind.name().into()));
+    if kind == NetworkKind::GammaGwr {
+        let gwr_keys = gwr_keys();
+        let mut gwr = Table::new();
+        for (k, v) in flat {
+            if gwr_keys.contains(&k) {
+                gwr.insert(k, v);
+            } else {
+                out.insert(k, v);
+            }
+        }
+        out.insert("gwr".into(), Value::Table(gwr));
+    } else {
+        out.extend(flat);
+    }
+    let params: NetworkParams = Value::Table(out).try_into().map_err(|e| {
+        let msg = format!("{e}");
+        bad(table, "parameters", msg.trim().to_string())
+    })?;
+    params.check().map_err(|source| ConfigError::Network {
+        layer: table.trim_start_matches("layers.").to_string(),
+        source,
+    })?;
+    Ok(params)
+}
+
+fn parse_layer(name: &str, t: &Table) -> Result<LayerConfig, ConfigError> {
+    let table = format!("layers.{name}");
+    let inputs: Vec<String> = match (t.get("inputs"), t.get("input")) {
+        (Some(_), Some(_)) => return Err(bad(&table, "input", "give either input or inputs")),
+        (Some(Value::Array(a)), None) => a
+            .iter()
+            .map(|v| match v {
+                Value::String(s) => Ok(s.clone()),
+                other => Err(bad(
+                    &table,
+                    "inputs",
+                    format!("expected names, got {other}"),
+                )),
+            })
+            .collect::<Result<_, _>>()?,
+        (None, Some(Value::String(s))) | (Some(Value::String(s)), None) => vec![s.clone()],
+        (Some(v), None) | (None, Some(v)) => {
+            return Err(bad(
+                &table,
+                "inputs",
+                format!("expected a list of names, got {v}"),
+            ))
+        }
+        (None, None) => {
+            return Err(ConfigError::MissingKey {
+                table,
+                key: "inputs".into(),
+            })
+        }
+    };
+    let network = parse_network(t, &table)?;
+    let context = network.kind() == NetworkKind::GammaGwr;
+    let shuffle = match t.get("shuffle") {
+        None => !context,
+        Some(Value::Boolean(b)) => *b,
+        Some(v) => {
+            return Err(bad(
+                &table,
+                "shuffle",
+                format!("expected true or false, got {v}"),
+            ))
+        }
+    };
+    Ok(LayerConfig {
+        name: name.to_string(),
+        inputs,
+        window: get_usize(t, &table, "window", 1)?,
+        pool: get_enum(t, &table, "pool", Pool::Concat)?,
+        epochs: get_usize(t, &table, "epochs", 1)?,
+        subsample: get_usize(t, &table, "subsample", 1)?,
+        shuffle,
+        network,
+    })
+}
+
+impl ArchitectureConfig {
+    /// Parses and validates an architecture file.
+    pub fn from_toml_str(text: &str) -> Result<Self, ConfigError> {
+        let doc: Table = text
+            .parse::<Table>()
+            .map_err(|e| ConfigError::Toml(e.to_string().trim().to_string()))?;
+        for k in doc.keys() {
+            if !TOP_KEYS.contains(&k.as_str()) {
+                return Err(ConfigError::UnknownKey {
+                    table: "top level".into(),
+                    key: k.clone(),
+                    expected: TOP_KEYS.join(", "),
+                });
+            }
+        }
+        let name = match doc.get("name") {
+            None => "hierarchy".to_string(),
+            Some(Value::String(s)) => s.clone(),
+            Some(v) => return Err(bad("top level", "name", format!("expected text, got {v}"))),
+        };
+        let seed = get_usize(&doc, "top level", "seed", 0)? as u64;
+        let layers_table = match doc.get("layers") {
+            None => return Err(ConfigError::NoLayers),
+            Some(Value::Table(t)) => t,
+            Some(v) => {
+                return Err(bad(
+                    "top level",
+                    "layers",
+                    format!("expected tables, got {v}"),
+                ))
+            }
+        };
+        let mut layers = Vec::new();
+        for (name, v) in layers_table {
+            match v {
+                Value::Table(t) => layers.push(parse_layer(name, t)?),
+                other => {
+                    return Err(bad(
+                        "layers",
+                        name,
+                        format!("expected a [layers.{name}] table, got {other}"),
+                    ))
+                }
+            }
+        }
+        let config = ArchitectureConfig {
+            name,
+            seed,
+            normalization: get_enum(&doc, "top level", "normalization", Normalization::MinMax)?,
+            labelling: get_enum(&doc, "top level", "labelling", Labelling::Frozen)?,
+            decision_interval: get_usize(&doc, "top level", "decision_interval", 1)?,
+            vote_window: get_usize(&doc, "top level", "vote_window", 15)?,
+            layers,
+        };
+        config.validate()?;
+        Ok(config)
+    }
+
+    /// Writes the configuration as an architecture file, every parameter spelled out (parses back to an
+    /// equal config).
+    pub fn to_toml_string(&self) -> String {
+        let mut doc = Table::new();
+        doc.insert("name".into(), Value::String(self.name.clone()));
+        doc.insert("seed".into(), Value::Integer(self.seed as i64));
+        let enum_value = |v: Value| v;
+        doc.insert(
+            "normalization".into(),
+            enum_value(Value::try_from(self.normalization).expect("enum")),
+        );
+        doc.insert(
+            "labelling".into(),
+            Value::try_from(self.labelling).expect("enum"),
+        );
+        doc.insert(
+            "decision_interval".into(),
+            Value::Integer(self.decision_interval as i64),
+        );
+        doc.insert(
+            "vote_window".into(),
+            Value::Integer(self.vote_window as i64),
+        );
+        let mut layers = Table::new();
+        for l in &self.layers {
+            let mut t = Table::new();
+            t.insert(
+                "inputs".into(),
+                Value::Array(l.inputs.iter().cloned().map(Value::String).collect()),
+            );
+            t.insert("window".into(), Value::Integer(l.window as i64));
+            t.insert("pool".into(), Value::try_from(l.pool).expect("enum"));
+            t.insert("epochs".into(), Value::Integer(l.epochs as i64));
+            t.insert("subsample".into(), Value::Integer(l.subsample as i64));
+            t.insert("shuffle".into(), Value::Boolean(l.shuffle));
+            t.insert(
+                "network".into(),
+                Value::String(l.network.kind().name().into()),
+            );
+            t.extend(flat_params(&l.network));
+            layers.insert(l.name.clone(), Value::Table(t));
+        }
+        doc.insert("layers".into(), Value::Table(layers));
+        toml::to_string(&doc).expect("a TOML table serializes")
+    }
+
+    /// Checks every rule (module documentation).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if self.layers.is_empty() {
+            return Err(ConfigError::NoLayers);
+        }
+        if self.decision_interval < 1 {
+            return Err(ConfigError::DecisionInterval(self.decision_interval));
+        }
+        if self.vote_window < 1 {
+            return Err(ConfigError::VoteWindow(self.vote_window));
+        }
+        let mut names = BTreeMap::new();
+        for (i, l) in self.layers.iter().enumerate() {
+            if l.name == "pose" || l.name == "motion" {
+                return Err(ConfigError::ReservedName(l.name.clone()));
+            }
+            if names.insert(l.name.clone(), i).is_some() {
+                return Err(ConfigError::DuplicateLayer(l.name.clone()));
+            }
+        }
+        for l in &self.layers {
+            if l.inputs.is_empty() {
+                return Err(ConfigError::NoInputs(l.name.clone()));
+            }
+            for (k, input) in l.inputs.iter().enumerate() {
+                if l.inputs[..k].contains(input) {
+                    return Err(ConfigError::DuplicateInput {
+                        layer: l.name.clone(),
+                        input: input.clone(),
+                    });
+                }
+                if let Input::Layer(n) = Input::parse(input) {
+                    if !names.contains_key(&n) {
+                        return Err(ConfigError::UnknownInput {
+                            layer: l.name.clone(),
+                            input: n,
+                        });
+                    }
+                }
+            }
+            if l.window < 1 {
+                return Err(ConfigError::Window {
+                    layer: l.name.clone(),
+                    value: l.window,
+                });
+            }
+            if l.window > MAX_WINDOW {
+                return Err(ConfigError::WindowTooLarge {
+                    layer: l.name.clone(),
+                    value: l.window,
+                    max: MAX_WINDOW,
+                });
+            }
+            if l.epochs < 1 {
+                return Err(ConfigError::Epochs {
+                    layer: l.name.clone(),
+                    value: l.epochs,
+                });
+            }
+            if l.subsample < 1 {
+                return Err(ConfigError::Subsample {
+                    layer: l.name.clone(),
+                    value: l.subsample,
+                });
+            }
+            if l.network.kind() == NetworkKind::GammaGwr && (l.subsample != 1 || l.shuffle) {
+                return Err(ConfigError::ContextSubsample {
+                    layer: l.name.clone(),
+                });
+            }
+            l.network.check().map_err(|source| ConfigError::Network {
+                layer: l.name.clone(),
+                source,
+            })?;
+        }
+        let order = self.order_unchecked(&names)?;
+        let tops: Vec<String> = self
+            .layers
+            .iter()
+            .filter(|l| {
+                !self
+                    .layers
+                    .iter()
+                    .any(|o| o.inputs.iter().any(|i| i == &l.name))
+            })
+            .map(|l| l.name.clone())
+            .collect();
+        if tops.len() != 1 {
+            return Err(ConfigError::Tops(tops));
+        }
+        // Which sources each layer sees, in training order.
+        let mut sees: Vec<(bool, bool)> = vec![(false, false); self.layers.len()];
+        for &i in &order {
+            let mut s = (false, false);
+            for input in &self.layers[i].inputs {
+                match Input::parse(input) {
+                    Input::Pose => s.0 = true,
+                    Input::Motion => s.1 = true,
+                    Input::Layer(n) => {
+                        let o = sees[names[&n]];
+                        s.0 |= o.0;
+                        s.1 |= o.1;
+                    }
+                }
+            }
+            sees[i] = s;
+            if s.0 && s.1 && self.layers[i].name != tops[0] {
+                return Err(ConfigError::StreamsMeetEarly(self.layers[i].name.clone()));
+            }
+        }
+        Ok(())
+    }
+
+    fn order_unchecked(&self, names: &BTreeMap<String, usize>) -> Result<Vec<usize>, ConfigError> {
+        let n = self.layers.len();
+        let mut done = vec![false; n];
+        let mut order = Vec::with_capacity(n);
+        // Names sorted, so ties go by name.
+        let sorted: Vec<usize> = names.values().copied().collect();
+        while order.len() < n {
+            let next = sorted.iter().copied().find(|&i| {
+                !done[i]
+                    && self.layers[i]
+                        .inputs
+                        .iter()
+                        .all(|inp| match Input::parse(inp) {
+                            Input::Layer(name) => names.get(&name).is_some_and(|&j| done[j]),
+                            _ => true,
+                        })
+            });
+            match next {
+                Some(i) => {
+                    done[i] = true;
+                    order.push(i);
+                }
+                None => {
+                    let stuck = sorted.iter().find(|&&i| !done[i]).copied().unwrap_or(0);
+                    return Err(ConfigError::Cycle(self.layers[stuck].name.clone()));
+                }
+            }
+        }
+        Ok(order)
+    }
+
+    /// The training order: indices into `layers`, each layer after its inputs, ties by name.
+    pub fn order(&self) -> Result<Vec<usize>, ConfigError> {
+        let names: BTreeMap<String, usize> = self
+            .layers
+            .iter()
+            .enumerate()
+            .map(|(i, l)| (l.name.clone(), i))
+            .collect();
+        self.order_unchecked(&names)
+    }
+
+    /// The layer of a name.
+    pub fn layer(&self, name: &str) -> Option<&LayerConfig> {
+        self.layers.iter().find(|l| l.name == name)
+    }
+
+    /// The layer of a name, mutable.
+    pub fn layer_mut(&mut self, name: &str) -> Option<&mut LayerConfig> {
+        self.layers.iter_mut().find(|l| l.name == name)
+    }
+
+    /// Architecture A (Section 3.1; Parisi, Weber & Wermter 2015): GWR `pose1` on poses and `motion1` on
+    /// motion; GWR `pose2` and `motion2` on windows of q = 3 consecutive layer-1 BMU weights; GWR `sts` on the
+    /// concatenation of the `pose2` and `motion2` BMU weights over a window of 3, carrying the labels.
+    /// Thresholds are for min-max-normalised input ([`Normalization::MinMax`]); the CAD-60 protocol tunes
+    /// them on its training persons.
+    pub fn architecture_a() -> Self {
+        let gwr = |max_nodes: usize, a_t: f64| {
+            NetworkParams::Gwr(
+                GwrParams::new(max_nodes)
+                    .activity_threshold(a_t)
+                    .bmu_learning_rate(0.1)
+                    .neighbor_learning_rate(0.01),
+            )
+        };
+        ArchitectureConfig {
+            name: "architecture-a".into(),
+            seed: 0,
+            normalization: Normalization::MinMax,
+            labelling: Labelling::Frozen,
+            decision_interval: 1,
+            vote_window: 15,
+            layers: vec![
+                LayerConfig::new("pose1", &["pose"], gwr(400, 0.6)).epochs(2),
+                LayerConfig::new("motion1", &["motion"], gwr(400, 0.85)).epochs(2),
+                LayerConfig::new("pose2", &["pose1"], gwr(600, 0.4))
+                    .window(3)
+                    .epochs(2),
+                LayerConfig::new("motion2", &["motion1"], gwr(600, 0.7))
+                    .window(3)
+                    .epochs(2),
+                LayerConfig::new("sts", &["pose2", "motion2"], gwr(1000, 0.1))
+                    .window(3)
+                    .epochs(2),
+            ],
+        }
+    }
+
+    /// Architecture B (Section 3.2; Elfaramawy et al. 2017): GWR `pose1` (G^P) and `motion1` (G^M) layers, then the
+    /// Gamma-GWR `integration` (K = 2) on the per-frame concatenation of their BMU weights, carrying the
+    /// labels, one decision per 10 frames.
+    pub fn architecture_b() -> Self {
+        let gwr = |max_nodes: usize, a_t: f64| {
+            NetworkParams::Gwr(GwrParams::new(max_nodes).activity_threshold(a_t))
+        };
+        let integration = NetworkParams::GammaGwr(GammaGwrParams::from_gwr(
+            GwrParams::new(1500).activity_threshold(0.4),
+            2,
+        ));
+        ArchitectureConfig {
+            name: "architecture-b".into(),
+            seed: 0,
+            normalization: Normalization::MinMax,
+            labelling: Labelling::Frozen,
+            decision_interval: 10,
+            vote_window: 3,
+            layers: vec![
+                LayerConfig::new("pose1", &["pose"], gwr(400, 0.6)).epochs(2),
+                LayerConfig::new("motion1", &["motion"], gwr(400, 0.85)).epochs(2),
+                LayerConfig::new("integration", &["pose1", "motion1"], integration).epochs(2),
+            ],
+        }
+    }
+
+    /// The same architecture with every layer's network replaced by a GNG of the same node cap (Fritzke's
+    /// defaults otherwise; a Gamma-GWR layer becomes a GNG as well), for the chapter's GWR-vs-GNG comparison.
+    pub fn with_gng_layers(&self, insertion_interval: usize) -> Self {
+        let mut out = self.clone();
+        for l in &mut out.layers {
+            l.network = NetworkParams::Gng(
+                GngParams::new(l.network.max_nodes()).insertion_interval(insertion_interval),
+            );
+            l.shuffle = true;
+        }
+        out.name = format!("{}-gng", self.name);
+        out
+    }
+}

@@ -1,0 +1,200 @@
+//! Persistence: a trained hierarchy as one versioned MessagePack file.
+//!
+//! The file holds a magic string, the format version, the architecture config, the pose dimension, both
+//! scalers, the class names, the top layer's label table and, per layer, the layer's som-core network
+//! snapshot (itself versioned and validated by som-core). Loading checks the magic and the version first,
+//! then re-validates the config, every network, and that every dimension, node count and class count agrees
+//! with what the config implies.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+use som_core::{GrowingNetwork, Network};
+
+use crate::config::ArchitectureConfig;
+use crate::error::{HierarchyError, Result, SnapshotError};
+use crate::labels::LabelTable;
+use crate::model::{resolve, Hierarchy, Layer};
+use crate::normalize::Scaler;
+
+/// The model format this build writes and reads.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// The magic string at the head of every model file.
+pub const MAGIC: &str = "hierarchy/model";
+
+#[derive(Serialize, Deserialize)]
+struct LayerFile {
+    name: String,
+    network: Vec<u8>,
+}
+
+#[derive(Serialize, Deserialize)]
+struct ModelFile {
+    magic: String,
+    format_version: u32,
+    config: ArchitectureConfig,
+    pose_dim: usize,
+    pose_scaler: Scaler,
+    motion_scaler: Scaler,
+    class_names: Vec<String>,
+    labels: LabelTable,
+    layers: Vec<LayerFile>,
+}
+
+#[derive(Deserialize)]
+struct Header {
+    magic: String,
+    format_version: u32,
+}
+
+impl Hierarchy {
+    /// Encodes the model as one versioned MessagePack document.
+    pub fn to_bytes(&self) -> Result<Vec<u8>> {
+        let mut layers = Vec::with_capacity(self.layers.len());
+        for l in &self.layers {
+            let network = l
+                .network
+                .to_snapshot()
+                .map_err(|e| SnapshotError::Network {
+                    layer: l.name.clone(),
+                    source: e,
+                })?;
+            layers.push(LayerFile {
+                name: l.name.clone(),
+                network,
+            });
+        }
+        let file = ModelFile {
+            magic: MAGIC.into(),
+            format_version: FORMAT_VERSION,
+            config: self.config.clone(),
+            pose_dim: self.pose_dim,
+            pose_scaler: self.pose_scaler.clone(),
+            motion_scaler: self.motion_scaler.clone(),
+            class_names: self.class_names.clone(),
+            labels: self.labels.clone(),
+            layers,
+        };
+        rmp_serde::to_vec_named(&file).map_err(|e| SnapshotError::Encode(e.to_string()).into())
+    }
+
+    /// Decodes and validates a model.
+    pub fn from_bytes(bytes: &[u8]) -> Result<Hierarchy> {
+        let header: Header =
+            rmp_serde::from_slice(bytes).map_err(|e| SnapshotError::Decode(e.to_string()))?;
+        if header.magic != MAGIC {
+            return Err(SnapshotError::Decode(format!(
+                "magic '{}' is not '{MAGIC}'",
+                header.magic
+            ))
+            .into());
+        }
+        if header.format_version != FORMAT_VERSION {
+            return Err(SnapshotError::Version {
+                found: header.format_version,
+                supported: FORMAT_VERSION,
+            }
+            .into());
+        }
+        let file: ModelFile =
+            rmp_serde::from_slice(bytes).map_err(|e| SnapshotError::Decode(e.to_string()))?;
+        let invalid = |m: String| HierarchyError::from(SnapshotError::Invalid(m));
+        file.config
+            .validate()
+            .map_err(|e| invalid(format!("config: {e}")))?;
+        if file.pose_dim == 0 {
+            return Err(invalid("pose dimension 0".into()));
+        }
+        file.pose_scaler
+            .validate(file.pose_dim)
+            .map_err(|m| invalid(format!("pose {m}")))?;
+        file.motion_scaler
+            .validate(file.pose_dim)
+            .map_err(|m| invalid(format!("motion {m}")))?;
+        let order = file.config.order()?;
+        let resolved = resolve(&file.config, file.pose_dim)?;
+        if file.layers.len() != order.len() {
+            return Err(invalid(format!(
+                "{} layer networks for {} layers",
+                file.layers.len(),
+                order.len()
+            )));
+        }
+        let mut layers = Vec::with_capacity(order.len());
+        for ((lf, &ci), (sources, frame_dim, input_dim, start)) in
+            file.layers.iter().zip(&order).zip(resolved)
+        {
+            let lc = &file.config.layers[ci];
+            if lf.name != lc.name {
+                return Err(invalid(format!(
+                    "layer '{}' stored where '{}' belongs",
+                    lf.name, lc.name
+                )));
+            }
+            let network =
+                Network::from_snapshot(&lf.network).map_err(|e| SnapshotError::Network {
+                    layer: lf.name.clone(),
+                    source: e,
+                })?;
+            if network.kind() != lc.network.kind() {
+                return Err(invalid(format!(
+                    "layer '{}' holds a {} network, its config says {}",
+                    lf.name,
+                    network.kind().name(),
+                    lc.network.kind().name()
+                )));
+            }
+            if network.dim() != input_dim {
+                return Err(invalid(format!(
+                    "layer '{}' network has dimension {}, the architecture implies {input_dim}",
+                    lf.name,
+                    network.dim()
+                )));
+            }
+            layers.push(Layer {
+                name: lf.name.clone(),
+                sources,
+                window: lc.window,
+                pool: lc.pool,
+                network,
+                frame_dim,
+                input_dim,
+                start,
+            });
+        }
+        let top_nodes = layers.last().map_or(0, |l| l.network.node_count());
+        file.labels
+            .validate(top_nodes, file.class_names.len())
+            .map_err(invalid)?;
+        Ok(Hierarchy {
+            config: file.config,
+            pose_dim: file.pose_dim,
+            pose_scaler: file.pose_scaler,
+            motion_scaler: file.motion_scaler,
+            layers,
+            labels: file.labels.finish(),
+            class_names: file.class_names,
+        })
+    }
+
+    /// Writes the model to a file.
+    pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
+        let path = path.as_ref();
+        let bytes = self.to_bytes()?;
+        std::fs::write(path, bytes).map_err(|source| HierarchyError::Io {
+            path: path.display().to_string(),
+            source,
+        })
+    }
+
+    /// Reads a model from a file.
+    pub fn load(path: impl AsRef<Path>) -> Result<Hierarchy> {
+        let path = path.as_ref();
+        let bytes = std::fs::read(path).map_err(|source| HierarchyError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        Hierarchy::from_bytes(&bytes)
+    }
+}

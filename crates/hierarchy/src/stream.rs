@@ -1,0 +1,231 @@
+//! Streaming inference: one frame in, the frame's label, confidence and per-layer activations out.
+//!
+//! A [`Stream`] owns every buffer it needs, sized when it is created: a ring buffer per source (normalised
+//! pose and motion vectors) and per layer (BMU node ids; a layer's output vector is its BMU's weight, read
+//! from the network), long enough for the widest window reading it; one input scratch vector and one
+//! inference state per layer; the decision block and the sliding-window vote. Pushing a frame writes into
+//! these buffers and allocates nothing (errors aside): frame `t` lives in ring slot `t mod capacity`.
+
+use som_core::{GrowingNetwork, InferenceState};
+
+use crate::error::{DataError, HierarchyError, Result};
+use crate::model::{assemble, Hierarchy, Source};
+use crate::vote::{Decision, DecisionBlock, SlidingVote};
+
+/// What one layer did on the current frame.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LayerActivation {
+    /// False during the layer's warm-up (its window not yet full); the other fields are then 0.
+    pub ready: bool,
+    /// The BMU.
+    pub node: usize,
+    /// Its activity exp(-d_b).
+    pub activity: f64,
+    /// `||x - w_b||`.
+    pub quantization_error: f64,
+}
+
+/// The result of pushing one frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameOutput<'a> {
+    /// The frame's index since the stream started (or was reset).
+    pub frame: usize,
+    /// The top BMU's label (None during warm-up).
+    pub label: Option<u32>,
+    /// Its share in the node's label histogram.
+    pub confidence: f64,
+    /// A decision, when this frame completes a block of `decision_interval` ready frames.
+    pub decision: Option<Decision>,
+    /// The majority of the last `vote_window` decisions (updated at each decision).
+    pub smoothed_label: Option<u32>,
+    /// Per layer, in training order (the top last).
+    pub layers: &'a [LayerActivation],
+}
+
+/// A live stream through a trained [`Hierarchy`]. Create with [`Stream::new`], push frames with
+/// [`Stream::push`], start a new sequence with [`Stream::reset`].
+#[derive(Debug, Clone)]
+pub struct Stream<'m> {
+    model: &'m Hierarchy,
+    frame: usize,
+    raw_previous: Vec<f64>,
+    pose_ring: Vec<f64>,
+    pose_capacity: usize,
+    motion_ring: Vec<f64>,
+    motion_capacity: usize,
+    node_rings: Vec<Vec<usize>>,
+    states: Vec<InferenceState>,
+    inputs: Vec<Vec<f64>>,
+    activations: Vec<LayerActivation>,
+    block: DecisionBlock,
+    vote: SlidingVote,
+    smoothed: Option<u32>,
+}
+
+impl<'m> Stream<'m> {
+    /// A stream with every buffer allocated.
+    pub fn new(model: &'m Hierarchy) -> Self {
+        let d = model.pose_dim;
+        let layers = &model.layers;
+        let mut pose_capacity = 1;
+        let mut motion_capacity = 1;
+        let mut layer_capacity = vec![1usize; layers.len()];
+        for l in layers {
+            for s in &l.sources {
+                match *s {
+                    Source::Pose => pose_capacity = pose_capacity.max(l.window),
+                    Source::Motion => motion_capacity = motion_capacity.max(l.window),
+                    Source::Layer(i) => layer_capacity[i] = layer_capacity[i].max(l.window),
+                }
+            }
+        }
+        Stream {
+            model,
+            frame: 0,
+            raw_previous: vec![0.0; d],
+            pose_ring: vec![0.0; pose_capacity * d],
+            pose_capacity,
+            motion_ring: vec![0.0; motion_capacity * d],
+            motion_capacity,
+            node_rings: layer_capacity.iter().map(|&c| vec![0; c]).collect(),
+            states: layers.iter().map(|l| l.network.new_state()).collect(),
+            inputs: layers.iter().map(|l| vec![0.0; l.input_dim]).collect(),
+            activations: vec![LayerActivation::default(); layers.len()],
+            block: DecisionBlock::new(model.labels.classes(), model.config.decision_interval),
+            vote: SlidingVote::new(model.config.vote_window, model.labels.classes()),
+            smoothed: None,
+        }
+    }
+
+    /// Starts a new sequence: clears the windows, the recursive contexts, the decision block and the vote.
+    pub fn reset(&mut self) {
+        self.frame = 0;
+        self.states.iter_mut().for_each(InferenceState::reset);
+        self.activations
+            .iter_mut()
+            .for_each(|a| *a = LayerActivation::default());
+        self.block.reset();
+        self.vote.reset();
+        self.smoothed = None;
+    }
+
+    /// Frames pushed since the start or the last reset.
+    pub fn frames(&self) -> usize {
+        self.frame
+    }
+
+    /// Total capacity of the stream's buffers, in elements; constant over the stream's life (pushing
+    /// never grows a buffer).
+    pub fn footprint(&self) -> usize {
+        self.raw_previous.capacity()
+            + self.pose_ring.capacity()
+            + self.motion_ring.capacity()
+            + self.node_rings.iter().map(Vec::capacity).sum::<usize>()
+            + self.inputs.iter().map(Vec::capacity).sum::<usize>()
+            + self.states.iter().map(|s| s.context().len()).sum::<usize>()
+            + self.activations.capacity()
+    }
+
+    /// Pushes one frame's raw pose (the model's pose dimension, finite). Motion is computed inside from
+    /// the previous frame.
+    pub fn push(&mut self, pose: &[f64]) -> Result<FrameOutput<'_>> {
+        let model = self.model;
+        let d = model.pose_dim;
+        if pose.len() != d {
+            return Err(DataError::PoseDimension {
+                sequence: 0,
+                expected: d,
+                got: pose.len(),
+            }
+            .into());
+        }
+        if let Some((column, &value)) = pose.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(DataError::NonFinite {
+                sequence: 0,
+                frame: self.frame,
+                column,
+                value,
+            }
+            .into());
+        }
+        let t = self.frame;
+        let slot = (t % self.pose_capacity) * d;
+        model
+            .pose_scaler
+            .apply(pose, &mut self.pose_ring[slot..slot + d]);
+        if t > 0 {
+            let slot = (t % self.motion_capacity) * d;
+            model.motion_scaler.apply_difference(
+                pose,
+                &self.raw_previous,
+                &mut self.motion_ring[slot..slot + d],
+            );
+        }
+        self.raw_previous.copy_from_slice(pose);
+
+        let layers = &model.layers;
+        for (i, layer) in layers.iter().enumerate() {
+            if t < layer.start {
+                self.activations[i] = LayerActivation::default();
+                continue;
+            }
+            let (pose_ring, pc) = (&self.pose_ring, self.pose_capacity);
+            let (motion_ring, mc) = (&self.motion_ring, self.motion_capacity);
+            let node_rings = &self.node_rings;
+            assemble(
+                layer,
+                t,
+                |s, f| match s {
+                    Source::Pose => &pose_ring[(f % pc) * d..(f % pc) * d + d],
+                    Source::Motion => &motion_ring[(f % mc) * d..(f % mc) * d + d],
+                    Source::Layer(j) => {
+                        let ring = &node_rings[j];
+                        layers[j].network.weight(ring[f % ring.len()])
+                    }
+                },
+                &mut self.inputs[i],
+            );
+            let bmu = layer
+                .network
+                .infer(&mut self.states[i], &self.inputs[i])
+                .map_err(|e| HierarchyError::network(&layer.name, e))?;
+            let ring = &mut self.node_rings[i];
+            let cap = ring.len();
+            ring[t % cap] = bmu.node;
+            self.activations[i] = LayerActivation {
+                ready: true,
+                node: bmu.node,
+                activity: bmu.activity,
+                quantization_error: bmu.quantization_error,
+            };
+        }
+        self.frame += 1;
+        let top = *self.activations.last().expect("a model has layers");
+        let (label, confidence, decision) = if top.ready {
+            let label = model.labels.predict(top.node);
+            let confidence = model.labels.confidence(top.node);
+            let decision = self.block.push(t, label, confidence);
+            if let Some(dec) = decision {
+                self.smoothed = self.vote.push(dec.label);
+            }
+            (label, confidence, decision)
+        } else {
+            (None, 0.0, None)
+        };
+        Ok(FrameOutput {
+            frame: t,
+            label,
+            confidence,
+            decision,
+            smoothed_label: self.smoothed,
+            layers: &self.activations,
+        })
+    }
+}
+
+impl Hierarchy {
+    /// A new stream through this model.
+    pub fn stream(&self) -> Stream<'_> {
+        Stream::new(self)
+    }
+}
