@@ -703,7 +703,7 @@ impl ArchitectureConfig {
                     .neighbor_learning_rate(0.01),
             )
         };
-        ArchitectureConfig {
+        let mut config = ArchitectureConfig {
             name: "architecture-a".into(),
             seed: 0,
             normalization: Normalization::MinMax,
@@ -723,7 +723,9 @@ impl ArchitectureConfig {
                     .window(3)
                     .epochs(2),
             ],
-        }
+        };
+        config.sort_layers();
+        config
     }
 
     /// Architecture B (Section 3.2; Elfaramawy et al. 2017): GWR `pose1` (G^P) and `motion1` (G^M) layers, then the
@@ -737,7 +739,7 @@ impl ArchitectureConfig {
             GwrParams::new(1500).activity_threshold(0.4),
             2,
         ));
-        ArchitectureConfig {
+        let mut config = ArchitectureConfig {
             name: "architecture-b".into(),
             seed: 0,
             normalization: Normalization::MinMax,
@@ -749,7 +751,15 @@ impl ArchitectureConfig {
                 LayerConfig::new("motion1", &["motion"], gwr(400, 0.85)).epochs(2),
                 LayerConfig::new("integration", &["pose1", "motion1"], integration).epochs(2),
             ],
-        }
+        };
+        config.sort_layers();
+        config
+    }
+
+    /// Sorts the layers by name: the order an architecture file parses to, so that configs built in code
+    /// and parsed from files compare equal.
+    pub fn sort_layers(&mut self) {
+        self.layers.sort_by(|a, b| a.name.cmp(&b.name));
     }
 
     /// The same architecture with every layer's network replaced by a GNG of the same node cap (Fritzke's

@@ -274,13 +274,16 @@ where
     }
 }
 
+/// A layer resolved from its config: sources, frame dimension, input dimension, start frame.
+pub(crate) type Resolved = (Vec<Source>, usize, usize, usize);
+
 /// Resolves the layers of a validated config in training order, with dimensions and starts.
 pub(crate) fn resolve(
     config: &ArchitectureConfig,
     pose_dim: usize,
-) -> std::result::Result<Vec<(Vec<Source>, usize, usize, usize)>, crate::ConfigError> {
+) -> std::result::Result<Vec<Resolved>, crate::ConfigError> {
     let order = config.order()?;
-    let mut out: Vec<(Vec<Source>, usize, usize, usize)> = Vec::new();
+    let mut out: Vec<Resolved> = Vec::new();
     for &i in &order {
         let l = &config.layers[i];
         let mut sources = Vec::new();

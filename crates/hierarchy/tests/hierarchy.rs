@@ -1,0 +1,429 @@
+//! Integration tests of the hierarchy: configs, training on synthetic motion, persistence, streaming.
+
+use features::encode::{hip_relative, PoseScaling};
+use features::synth::{generate, Action, SynthConfig};
+use features::Layout;
+use hierarchy::{
+    presets, ArchitectureConfig, ConfigError, DataError, Hierarchy, HierarchyError, SnapshotError,
+    TrainingSequence,
+};
+use ndarray::Array2;
+use som_core::GrowingNetwork;
+
+const ACTIONS: [Action; 5] = [
+    Action::Walk,
+    Action::Wave,
+    Action::Clap,
+    Action::Squat,
+    Action::PickUp,
+];
+
+/// (subject, label, poses) of synthetic sequences: 4 subjects, 2 repetitions of 5 actions.
+fn synthetic() -> (Vec<String>, Vec<(usize, u32, Array2<f64>)>) {
+    let config = SynthConfig {
+        subjects: 4,
+        repetitions: 2,
+        actions: ACTIONS.to_vec(),
+        include_mistakes: false,
+        layout: Layout::Cad60,
+        frame_rate: 15.0,
+        seed: 3,
+        noise_std: 0.005,
+        dropout: 0.0,
+    };
+    let names: Vec<String> = ACTIONS.iter().map(|a| a.name().to_string()).collect();
+    let seqs = generate(&config)
+        .unwrap()
+        .into_iter()
+        .map(|s| {
+            let label = names.iter().position(|n| *n == s.action).unwrap() as u32;
+            let poses = hip_relative(&s.skeleton, PoseScaling::None).unwrap();
+            (s.subject, label, poses)
+        })
+        .collect();
+    (names, seqs)
+}
+
+/// Small networks so that the tests run fast in debug builds.
+fn small(mut config: ArchitectureConfig) -> ArchitectureConfig {
+    for l in &mut config.layers {
+        l.epochs = 1;
+        let cap = if l.name == "sts" || l.name == "integration" {
+            300
+        } else {
+            120
+        };
+        l.network = match l.network.clone() {
+            som_core::NetworkParams::Gwr(p) => som_core::NetworkParams::Gwr(p.max_nodes(cap)),
+            som_core::NetworkParams::GammaGwr(mut p) => {
+                p.gwr.max_nodes = cap;
+                som_core::NetworkParams::GammaGwr(p)
+            }
+            som_core::NetworkParams::Gng(p) => som_core::NetworkParams::Gng(p.max_nodes(cap)),
+        };
+    }
+    config
+}
+
+fn train_split(config: &ArchitectureConfig) -> (Hierarchy, Vec<(u32, Array2<f64>)>) {
+    let (names, seqs) = synthetic();
+    let train: Vec<TrainingSequence> = seqs
+        .iter()
+        .filter(|(s, _, _)| *s != 3)
+        .map(|(_, l, p)| TrainingSequence::labelled(p.view(), *l))
+        .collect();
+    let (model, report) = Hierarchy::train(config, &names, &train, &mut |_| {}).unwrap();
+    assert_eq!(report.layers.len(), config.layers.len());
+    assert!(report.layers.iter().all(|l| l.nodes >= 2));
+    let test = seqs
+        .into_iter()
+        .filter(|(s, _, _)| *s == 3)
+        .map(|(_, l, p)| (l, p))
+        .collect();
+    (model, test)
+}
+
+fn accuracy(model: &Hierarchy, test: &[(u32, Array2<f64>)]) -> (f64, f64) {
+    let (mut seq_ok, mut frame_ok, mut frames) = (0, 0, 0);
+    for (label, poses) in test {
+        let p = model.predict_sequence(poses.view()).unwrap();
+        seq_ok += (p.label == Some(*label)) as usize;
+        for d in &p.decisions {
+            frames += 1;
+            frame_ok += (d.label == Some(*label)) as usize;
+        }
+    }
+    (
+        seq_ok as f64 / test.len() as f64,
+        frame_ok as f64 / frames as f64,
+    )
+}
+
+#[test]
+fn architecture_a_recognises_a_new_synthetic_person() {
+    let (model, test) = train_split(&small(ArchitectureConfig::architecture_a()));
+    let (seq, frame) = accuracy(&model, &test);
+    assert!(seq >= 0.9, "sequence accuracy {seq}");
+    assert!(frame >= 0.75, "frame accuracy {frame}");
+}
+
+#[test]
+fn architecture_b_recognises_a_new_synthetic_person() {
+    let (model, test) = train_split(&small(ArchitectureConfig::architecture_b()));
+    let (seq, frame) = accuracy(&model, &test);
+    assert!(seq >= 0.8, "sequence accuracy {seq}");
+    assert!(frame >= 0.6, "frame accuracy {frame}");
+}
+
+#[test]
+fn gng_layers_train_and_answer() {
+    let config = small(ArchitectureConfig::architecture_a().with_gng_layers(50));
+    let (model, test) = train_split(&config);
+    assert!(model
+        .layers()
+        .iter()
+        .all(|l| l.network().kind() == som_core::NetworkKind::Gng));
+    let (seq, _) = accuracy(&model, &test);
+    assert!(seq >= 0.6, "sequence accuracy {seq}");
+}
+
+#[test]
+fn streaming_equals_batch_and_save_load_keeps_predictions() {
+    for config in [
+        small(ArchitectureConfig::architecture_a()),
+        small(ArchitectureConfig::architecture_b()),
+    ] {
+        let (model, test) = train_split(&config);
+        let back = Hierarchy::from_bytes(&model.to_bytes().unwrap()).unwrap();
+        assert_eq!(back.to_bytes().unwrap(), model.to_bytes().unwrap());
+        let mut stream = model.stream();
+        let footprint = stream.footprint();
+        for (_, poses) in &test {
+            let batch = model.predict_sequence(poses.view()).unwrap();
+            assert_eq!(back.predict_sequence(poses.view()).unwrap(), batch);
+            stream.reset();
+            let mut decisions = Vec::new();
+            for (t, row) in poses.rows().into_iter().enumerate() {
+                let out = stream.push(row.as_slice().unwrap()).unwrap();
+                assert_eq!(out.frame, t);
+                assert_eq!(out.label, batch.frames[t].label, "frame {t}");
+                assert_eq!(out.layers.len(), model.layers().len());
+                for (i, a) in out.layers.iter().enumerate() {
+                    let start = model.layers()[i].start();
+                    assert_eq!(a.ready, t >= start);
+                    if a.ready {
+                        let b = batch.layers[i][t - start];
+                        assert_eq!(a.node, b.node, "layer {i} frame {t}");
+                        assert!((a.activity - b.activity).abs() < 1e-9);
+                    }
+                }
+                decisions.extend(out.decision);
+            }
+            assert_eq!(decisions, batch.decisions);
+            assert_eq!(stream.footprint(), footprint, "a push grew a buffer");
+        }
+    }
+}
+
+#[test]
+fn presets_parse_to_the_builtin_configs_and_round_trip() {
+    let a = ArchitectureConfig::from_toml_str(presets::ARCHITECTURE_A).unwrap();
+    assert_eq!(a, ArchitectureConfig::architecture_a());
+    let b = ArchitectureConfig::from_toml_str(presets::ARCHITECTURE_B).unwrap();
+    assert_eq!(b, ArchitectureConfig::architecture_b());
+    for c in [
+        a,
+        b,
+        ArchitectureConfig::architecture_a().with_gng_layers(100),
+    ] {
+        let text = c.to_toml_string();
+        assert_eq!(
+            ArchitectureConfig::from_toml_str(&text).unwrap(),
+            c,
+            "{text}"
+        );
+    }
+}
+
+fn parse(text: &str) -> ConfigError {
+    ArchitectureConfig::from_toml_str(text).expect_err(text)
+}
+
+#[test]
+fn each_config_rule_has_its_error() {
+    let layer = |extra: &str| format!("[layers.a]\ninputs = [\"pose\"]\nmax_nodes = 10\n{extra}\n");
+    assert!(matches!(parse("seed = ["), ConfigError::Toml(_)));
+    assert!(matches!(
+        parse("colour = 1\n"),
+        ConfigError::UnknownKey { .. }
+    ));
+    assert!(matches!(parse("name = \"x\"\n"), ConfigError::NoLayers));
+    assert!(
+        matches!(parse(&layer("speed = 3")), ConfigError::UnknownKey { key, .. } if key == "speed")
+    );
+    assert!(matches!(
+        parse("[layers.a]\ninputs = [\"pose\"]\n"),
+        ConfigError::MissingKey { key, .. } if key == "max_nodes"
+    ));
+    assert!(matches!(
+        parse("[layers.a]\nmax_nodes = 10\n"),
+        ConfigError::MissingKey { key, .. } if key == "inputs"
+    ));
+    assert!(matches!(
+        parse(&layer("network = \"som\"")),
+        ConfigError::BadValue { .. }
+    ));
+    assert!(matches!(
+        parse(&layer("window = -1")),
+        ConfigError::BadValue { .. }
+    ));
+    assert!(matches!(
+        parse(&layer("pool = \"median\"")),
+        ConfigError::BadValue { .. }
+    ));
+    assert!(matches!(
+        parse(&layer("init = \"nowhere\"")),
+        ConfigError::BadValue { .. }
+    ));
+    assert!(matches!(
+        parse(&layer("window = 0")),
+        ConfigError::Window { value: 0, .. }
+    ));
+    assert!(matches!(
+        parse(&layer("window = 65")),
+        ConfigError::WindowTooLarge { .. }
+    ));
+    assert!(matches!(
+        parse(&layer("epochs = 0")),
+        ConfigError::Epochs { .. }
+    ));
+    assert!(matches!(
+        parse(&layer("subsample = 0")),
+        ConfigError::Subsample { .. }
+    ));
+    let err = parse(&layer("activity_threshold = 1.7"));
+    assert!(matches!(err, ConfigError::Network { .. }));
+    assert!(err.to_string().contains("activity_threshold"), "{err}");
+    assert!(matches!(
+        parse(&layer(
+            "network = \"gamma-gwr\"\nsubsample = 2\nshuffle = false"
+        )),
+        ConfigError::ContextSubsample { .. }
+    ));
+    assert!(matches!(
+        parse(&layer("network = \"gamma-gwr\"\nshuffle = true")),
+        ConfigError::ContextSubsample { .. }
+    ));
+    assert!(matches!(
+        parse("[layers.pose]\ninputs = [\"motion\"]\nmax_nodes = 10\n"),
+        ConfigError::ReservedName(_)
+    ));
+    assert!(matches!(
+        parse("[layers.a]\ninputs = []\nmax_nodes = 10\n"),
+        ConfigError::NoInputs(_)
+    ));
+    assert!(matches!(
+        parse("[layers.a]\ninputs = [\"pose\", \"pose\"]\nmax_nodes = 10\n"),
+        ConfigError::DuplicateInput { .. }
+    ));
+    assert!(matches!(
+        parse("[layers.a]\ninputs = [\"b\"]\nmax_nodes = 10\n"),
+        ConfigError::UnknownInput { .. }
+    ));
+    assert!(matches!(
+        parse("[layers.a]\ninputs = [\"b\"]\nmax_nodes = 10\n[layers.b]\ninputs = [\"a\"]\nmax_nodes = 10\n"),
+        ConfigError::Cycle(_)
+    ));
+    assert!(matches!(
+        parse("[layers.a]\ninputs = [\"pose\"]\nmax_nodes = 10\n[layers.b]\ninputs = [\"motion\"]\nmax_nodes = 10\n"),
+        ConfigError::Tops(t) if t.len() == 2
+    ));
+    assert!(matches!(
+        parse("[layers.a]\ninputs = [\"pose\", \"motion\"]\nmax_nodes = 10\n[layers.b]\ninputs = [\"a\"]\nmax_nodes = 10\n"),
+        ConfigError::StreamsMeetEarly(l) if l == "a"
+    ));
+    assert!(matches!(
+        parse(&format!("decision_interval = 0\n{}", layer(""))),
+        ConfigError::DecisionInterval(0)
+    ));
+    assert!(matches!(
+        parse(&format!("vote_window = 0\n{}", layer(""))),
+        ConfigError::VoteWindow(0)
+    ));
+    let mut c = ArchitectureConfig::architecture_a();
+    c.layers[1].name = "pose1".into();
+    assert!(matches!(c.validate(), Err(ConfigError::DuplicateLayer(_))));
+    // A valid minimal file, with an integer where a float is expected and the `input` shorthand.
+    let ok = ArchitectureConfig::from_toml_str(
+        "[layers.a]\ninput = \"pose\"\nmax_nodes = 10\nactivity_threshold = 1\n",
+    )
+    .unwrap();
+    assert_eq!(ok.layers[0].window, 1);
+}
+
+#[test]
+fn bad_data_and_bad_files_are_errors_not_panics() {
+    let names = vec!["a".to_string(), "b".to_string()];
+    let config = small(ArchitectureConfig::architecture_a());
+    let err = Hierarchy::train(&config, &names, &[], &mut |_| {}).unwrap_err();
+    assert!(matches!(err, HierarchyError::Data(DataError::Empty)));
+    let short = Array2::<f64>::zeros((3, 4));
+    let err = Hierarchy::train(
+        &config,
+        &names,
+        &[TrainingSequence::labelled(short.view(), 0)],
+        &mut |_| {},
+    )
+    .unwrap_err();
+    assert!(
+        matches!(err, HierarchyError::Data(DataError::TooFewInputs { .. })),
+        "{err}"
+    );
+    let mut nan = Array2::<f64>::zeros((30, 4));
+    nan[[5, 2]] = f64::NAN;
+    let err = Hierarchy::train(
+        &config,
+        &names,
+        &[TrainingSequence::labelled(nan.view(), 0)],
+        &mut |_| {},
+    )
+    .unwrap_err();
+    assert!(matches!(
+        err,
+        HierarchyError::Data(DataError::NonFinite {
+            frame: 5,
+            column: 2,
+            ..
+        })
+    ));
+    let ok = Array2::from_shape_fn((40, 4), |(t, k)| ((t * (k + 1)) as f64 * 0.1).sin());
+    let other = Array2::<f64>::zeros((40, 5));
+    let err = Hierarchy::train(
+        &config,
+        &names,
+        &[
+            TrainingSequence::labelled(ok.view(), 0),
+            TrainingSequence::labelled(other.view(), 1),
+        ],
+        &mut |_| {},
+    )
+    .unwrap_err();
+    assert!(matches!(
+        err,
+        HierarchyError::Data(DataError::PoseDimension { .. })
+    ));
+    let err = Hierarchy::train(
+        &config,
+        &names,
+        &[TrainingSequence::labelled(ok.view(), 7)],
+        &mut |_| {},
+    )
+    .unwrap_err();
+    assert!(matches!(
+        err,
+        HierarchyError::Data(DataError::LabelOutOfRange { .. })
+    ));
+    let err = Hierarchy::train(
+        &config,
+        &names,
+        &[TrainingSequence::unlabelled(ok.view())],
+        &mut |_| {},
+    )
+    .unwrap_err();
+    assert!(matches!(err, HierarchyError::Data(DataError::NoLabels)));
+
+    let (model, _) = Hierarchy::train(
+        &config,
+        &names,
+        &[TrainingSequence::labelled(ok.view(), 1)],
+        &mut |_| {},
+    )
+    .unwrap();
+    let mut stream = model.stream();
+    assert!(stream.push(&[0.0; 3]).is_err());
+    assert!(stream.push(&[0.0, f64::INFINITY, 0.0, 0.0]).is_err());
+    assert_eq!(stream.frames(), 0);
+    assert!(model.predict_sequence(other.view()).is_err());
+    // An empty sequence predicts nothing, without error.
+    let empty = Array2::<f64>::zeros((0, 4));
+    let p = model.predict_sequence(empty.view()).unwrap();
+    assert!(p.frames.is_empty() && p.label.is_none());
+
+    let bytes = model.to_bytes().unwrap();
+    assert!(matches!(
+        Hierarchy::from_bytes(&bytes[..bytes.len() / 2]),
+        Err(HierarchyError::Snapshot(SnapshotError::Decode(_)))
+    ));
+    assert!(matches!(
+        Hierarchy::from_bytes(b"not a model"),
+        Err(HierarchyError::Snapshot(SnapshotError::Decode(_)))
+    ));
+    #[derive(serde::Serialize)]
+    struct Header {
+        magic: &'static str,
+        format_version: u32,
+    }
+    let future = rmp_serde::to_vec_named(&Header {
+        magic: hierarchy::snapshot::MAGIC,
+        format_version: 99,
+    })
+    .unwrap();
+    assert!(matches!(
+        Hierarchy::from_bytes(&future),
+        Err(HierarchyError::Snapshot(SnapshotError::Version {
+            found: 99,
+            ..
+        }))
+    ));
+    let dir = std::env::temp_dir().join(format!("hierarchy-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("model.msgpack");
+    model.save(&path).unwrap();
+    assert_eq!(Hierarchy::load(&path).unwrap().to_bytes().unwrap(), bytes);
+    assert!(matches!(
+        Hierarchy::load(dir.join("missing.msgpack")),
+        Err(HierarchyError::Io { .. })
+    ));
+    std::fs::remove_dir_all(&dir).ok();
+    assert_eq!(model.top().network().dim(), model.top().input_dim());
+}
