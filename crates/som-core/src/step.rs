@@ -19,7 +19,7 @@ pub struct Step {
     pub activity: f64,
     /// h_b at the start of the step (None for GNG, which has no habituation).
     pub habituation: Option<f64>,
-    /// The id of a node inserted this step.
+    /// The id of a node inserted this step (for GNG, which prunes before it inserts, an id after `remap`).
     pub inserted: Option<usize>,
     /// Edges removed this step.
     pub removed_edges: usize,
