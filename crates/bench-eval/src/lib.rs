@@ -9,3 +9,4 @@ pub mod csv;
 pub mod datasets;
 pub mod plot;
 pub mod protocols;
+pub mod render;

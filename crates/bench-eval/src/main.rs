@@ -59,6 +59,8 @@ enum Command {
     Run(RunCmd),
     /// Run every protocol (what `cargo xtask reproduce-paper` does).
     RunAll(RunAllCmd),
+    /// Draw one frame (PNG), a strip of frames (PNG) or a whole sequence (GIF, at most 60 frames) of a dataset.
+    Render(bench_eval::render::RenderCmd),
 }
 
 #[derive(Args)]
@@ -423,6 +425,7 @@ fn run() -> Result<()> {
                     .map_err(|e| anyhow!("writing {}: {e}", path.display()))?;
             }
         }
+        Command::Render(cmd) => bench_eval::render::run_render(&cmd)?,
         Command::RunAll(cmd) => {
             let ctx = context(&cmd.opts);
             match &ctx.datasets {

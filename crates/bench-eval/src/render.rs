@@ -1,0 +1,943 @@
+//! `bench-eval render`: draws frames of one sequence of a dataset, so that anyone can see that the data
+//! looks like a person doing the action.
+//!
+//! A sequence is named by its dataset and its id ([`RenderArgs`]): the real datasets under `SOM_DATASETS`
+//! (`cad60`, `ui-prmd`, `msr-action3d`, `utkinect`, `kinect-v2`, `weizmann`, `kth`, and `csv:PATH` for the
+//! project's generic skeleton CSV) or `synthetic`, the seeded generator of [`features::synth`], which needs no
+//! data (ids `squat-s1-r1`, `squat-knees-in-s1-r1`, ... see [`synthetic_sequence`]). Only the files of the
+//! requested sequence are read where the loader allows it (UI-PRMD's two files of a repetition, CAD-60's one
+//! skeleton file and `labels.csv`); the other loaders read their whole folder.
+//!
+//! # What is drawn
+//! - Skeletons in metres, orthographic, one scale for every frame drawn (fitted to all the frames drawn, so
+//!   that motion shows as motion; the panels of a strip are each centred horizontally on their pose), bones of the person's left side blue, right side orange, midline grey.
+//! - Front view = as seen from the sensor. Sensor data with the body in front of a sensor at the origin
+//!   (mean depth `z > 0`: CAD-60, MSR Action3D, UTKinect, Kinect v2) has the person facing `-z`; it is turned
+//!   180 degrees about the vertical axis (`x -> -x`, `z -> -z`) into the convention of
+//!   [`features::projection::View`] (person facing `+z`). UI-PRMD (waist at `z` about -2.4 m) and the
+//!   synthetic data already face `+z` and are drawn as they are.
+//! - Missing joints (confidence below 0.5; CAD-60 has about 9 %) are filled by the project's policy
+//!   ([`features::missing`], linear interpolation between the good frames around the gap, holding at the
+//!   ends) before drawing, and their dots are drawn light grey in the frames where they were filled. A joint
+//!   never seen in the whole sequence is put on its parent joint (its bone shrinks to a dot), so that it cannot
+//!   pull the picture towards the sensor's origin.
+//! - Image datasets (Weizmann masks, KTH frames) are drawn as their pixels (masks white on black), resized to
+//!   `--size` when it is given.
+//!
+//! Outputs: one frame as PNG, a strip of evenly spaced frames side by side as one PNG, or the sequence as an
+//! endlessly looping animated GIF of at most [`GIF_MAX_FRAMES`] frames (longer sequences are subsampled
+//! evenly; the frame delay keeps real time).
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+
+use anyhow::{anyhow, bail, Context as _, Result};
+use features::draw::{encode_gif, encode_png, Canvas, PoseStyle};
+use features::missing::{fill_missing, MissingJointPolicy, MissingJoints, UnseenJoint};
+use features::projection::{BoundingBox, Projection, View};
+use features::synth::{generate_sequence, Action, Mistake, SynthConfig};
+use features::{Layout, SkeletonSequence};
+use image::{Rgb, RgbImage};
+use ndarray::{Array2, Axis};
+
+use crate::datasets::{
+    self, all_zero, cad60, display_path, find_files, ui_prmd, ImageSequence, LoadError, Sequence,
+    Units,
+};
+
+/// The most frames an animated GIF gets; longer sequences are subsampled evenly.
+pub const GIF_MAX_FRAMES: usize = 60;
+
+/// Default drawing size in pixels (one panel of a strip).
+pub const DEFAULT_SIZE: (u32, u32) = (320, 320);
+
+/// The largest width or height accepted (a strip may be several panels wide).
+pub const MAX_SIDE: u32 = 4096;
+
+/// The confidence below which a joint counts as missing.
+pub const CONFIDENCE_THRESHOLD: f64 = 0.5;
+
+/// The background of skeleton drawings.
+const WHITE: Rgb<u8> = Rgb([255, 255, 255]);
+
+/// The dot colour of joints filled by the missing-joint policy.
+const FILLED_COLOUR: [u8; 3] = [190, 190, 190];
+
+/// Free pixels around the drawing.
+const MARGIN: f64 = 12.0;
+
+/// The dataset names `bench-eval render` knows (besides `csv:PATH`).
+pub const RENDER_DATASETS: [&str; 8] = [
+    "synthetic",
+    "cad60",
+    "ui-prmd",
+    "msr-action3d",
+    "utkinect",
+    "kinect-v2",
+    "weizmann",
+    "kth",
+];
+
+/// What to draw.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Output {
+    /// One frame (0-based); `None` draws the middle frame.
+    Frame(Option<usize>),
+    /// This many evenly spaced frames (first to last) side by side, one panel of `--size` each.
+    Strip(usize),
+    /// The whole sequence as an animated GIF, subsampled to at most [`GIF_MAX_FRAMES`] frames.
+    Gif,
+}
+
+/// The arguments of `bench-eval render`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RenderArgs {
+    /// The dataset (see [`RENDER_DATASETS`]) or `csv:PATH`.
+    pub dataset: String,
+    /// The sequence id as the dataset's loader names it.
+    pub sequence: String,
+    /// What to draw.
+    pub output: Output,
+    /// Front (as seen from the sensor) or side (from the person's left).
+    pub view: View,
+    /// Width and height of one drawing; `None` gives [`DEFAULT_SIZE`] (image datasets: their own size).
+    pub size: Option<(u32, u32)>,
+    /// The dataset root; `None` uses `SOM_DATASETS`.
+    pub datasets: Option<PathBuf>,
+    /// The layout of synthetic sequences (default Kinect v2); an error for other datasets.
+    pub layout: Option<Layout>,
+    /// The seed of synthetic sequences (default 0, as [`SynthConfig::default`]).
+    pub seed: Option<u64>,
+    /// The file written (PNG, or GIF for [`Output::Gif`]).
+    pub out: PathBuf,
+}
+
+/// What [`render`] drew.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rendered {
+    /// The file written.
+    pub out: PathBuf,
+    /// The sequence id.
+    pub id: String,
+    /// Its label, if any.
+    pub label: Option<String>,
+    /// The frames drawn (0-based), in order.
+    pub frames_drawn: Vec<usize>,
+    /// The sequence's frame count.
+    pub frames: usize,
+    /// Width and height of the file's image.
+    pub width: u32,
+    /// Height of the file's image.
+    pub height: u32,
+    /// Joint positions filled by the missing-joint policy in the frames drawn.
+    pub filled: usize,
+    /// Where the data came from (a file, a folder, or the synthetic generator and its seed).
+    pub source: String,
+}
+
+/// Parses `WxH` (e.g. `320x240`), each side 1 to [`MAX_SIDE`] pixels.
+pub fn parse_size(text: &str) -> Result<(u32, u32), String> {
+    let bad = || format!("expected WIDTHxHEIGHT in pixels such as 320x320, got '{text}'");
+    let (w, h) = text.trim().split_once(['x', 'X']).ok_or_else(bad)?;
+    let w: u32 = w.trim().parse().map_err(|_| bad())?;
+    let h: u32 = h.trim().parse().map_err(|_| bad())?;
+    if w == 0 || h == 0 || w > MAX_SIDE || h > MAX_SIDE {
+        return Err(format!(
+            "size {w}x{h}: each side must be 1 to {MAX_SIDE} pixels"
+        ));
+    }
+    Ok((w, h))
+}
+
+/// Parses a view name: `front` or `side`.
+pub fn parse_view(text: &str) -> Result<View, String> {
+    match text.trim().to_ascii_lowercase().as_str() {
+        "front" => Ok(View::Front),
+        "side" => Ok(View::Side),
+        _ => Err(format!("expected front or side, got '{text}'")),
+    }
+}
+
+/// The subjects of synthetic sequences (`s1`..`s4`) and their repetitions (`r1`..`r3`): the default
+/// [`SynthConfig`].
+fn synth_limits() -> (usize, usize) {
+    let c = SynthConfig::default();
+    (c.subjects, c.repetitions)
+}
+
+/// Every synthetic sequence id: `<action>[-<mistake>]-s<subject>-r<repetition>`, subjects and repetitions
+/// from 1 (the generator's subject 0 is `s1`), e.g. `squat-s1-r1`, `squat-knees-in-s1-r1`, `walk-s4-r3`.
+pub fn synthetic_ids() -> Vec<String> {
+    let (subjects, repetitions) = synth_limits();
+    let mut ids = Vec::new();
+    for action in Action::ALL {
+        let mut variants = vec![action.name().to_string()];
+        variants.extend(
+            action
+                .mistakes()
+                .iter()
+                .map(|m| format!("{}-{}", action.name(), m.name())),
+        );
+        for variant in variants {
+            for s in 1..=subjects {
+                for r in 1..=repetitions {
+                    ids.push(format!("{variant}-s{s}-r{r}"));
+                }
+            }
+        }
+    }
+    ids
+}
+
+fn synthetic_hint() -> String {
+    let (subjects, repetitions) = synth_limits();
+    format!(
+        "synthetic ids are <action>[-<mistake>]-s<1..{subjects}>-r<1..{repetitions}>, e.g. squat-s1-r1, \
+         squat-knees-in-s1-r1, walk-s2-r3; actions: {}; mistakes: squat {}, shoulder-abduction {}",
+        Action::ALL.map(Action::name).join(", "),
+        Action::Squat.mistakes().iter().map(|m| m.name()).collect::<Vec<_>>().join(", "),
+        Action::ShoulderAbduction
+            .mistakes()
+            .iter()
+            .map(|m| m.name())
+            .collect::<Vec<_>>()
+            .join(", "),
+    )
+}
+
+/// Parses a synthetic id into action, mistake, 0-based subject and 0-based repetition.
+pub fn parse_synthetic_id(id: &str) -> Result<(Action, Option<Mistake>, usize, usize)> {
+    let bad = || anyhow!("unknown synthetic sequence '{id}'; {}", synthetic_hint());
+    let (rest, rep) = id.rsplit_once("-r").ok_or_else(bad)?;
+    let (name, subject) = rest.rsplit_once("-s").ok_or_else(bad)?;
+    let subject: usize = subject.parse().map_err(|_| bad())?;
+    let rep: usize = rep.parse().map_err(|_| bad())?;
+    let (subjects, repetitions) = synth_limits();
+    if !(1..=subjects).contains(&subject) || !(1..=repetitions).contains(&rep) {
+        return Err(bad());
+    }
+    // Action names contain hyphens (sit-down): take the longest action name that the name starts with.
+    let action = Action::ALL
+        .into_iter()
+        .filter(|a| name == a.name() || name.starts_with(&format!("{}-", a.name())))
+        .max_by_key(|a| a.name().len())
+        .ok_or_else(bad)?;
+    let mistake = match name
+        .strip_prefix(action.name())
+        .and_then(|m| m.strip_prefix('-'))
+    {
+        None => None,
+        Some(m) => {
+            let mistake = Mistake::from_name(m).map_err(|_| bad())?;
+            if !action.mistakes().contains(&mistake) {
+                return Err(bad());
+            }
+            Some(mistake)
+        }
+    };
+    Ok((action, mistake, subject - 1, rep - 1))
+}
+
+/// Generates the synthetic sequence `id` (see [`synthetic_ids`]) in `layout` with `seed`, as a
+/// [`Sequence`] in metres (label = the action name; `correct` = false when it has a mistake). This is the
+/// same data the protocols fall back to when no dataset is found, named so that one sequence can be shown.
+pub fn synthetic_sequence(id: &str, layout: Layout, seed: u64) -> Result<Sequence> {
+    let (action, mistake, subject, repetition) = parse_synthetic_id(id)?;
+    let config = SynthConfig {
+        layout,
+        seed,
+        ..SynthConfig::default()
+    };
+    let generated = generate_sequence(&config, subject, action, mistake, repetition)
+        .with_context(|| format!("generating synthetic sequence {id}"))?;
+    let exercise = !action.mistakes().is_empty();
+    let (layout, positions, confidence) = generated.skeleton.into_parts();
+    Ok(Sequence {
+        id: id.to_string(),
+        subject: u32::try_from(subject + 1).unwrap_or(u32::MAX),
+        label: Some(generated.action),
+        layout,
+        frame_rate: generated.frame_rate,
+        units: Units::Metres,
+        positions,
+        confidence,
+        correct: exercise.then_some(mistake.is_none()),
+        repetition: u32::try_from(repetition + 1).ok(),
+    })
+}
+
+/// A sequence to draw.
+enum Loaded {
+    Skeleton(Box<Sequence>),
+    Images(ImageSequence),
+}
+
+/// A few ids (the first ones and the ones closest to the requested id by common prefix), for messages.
+fn some_ids<'a>(ids: impl Iterator<Item = &'a str>, wanted: &str) -> String {
+    let all: Vec<&str> = ids.collect();
+    if all.is_empty() {
+        return "none".to_string();
+    }
+    let common = |a: &str| {
+        a.bytes()
+            .zip(wanted.bytes())
+            .take_while(|(x, y)| x == y)
+            .count()
+    };
+    let best = all.iter().map(|a| common(a)).max().unwrap_or(0);
+    let mut shown: Vec<&str> = all.iter().copied().take(3).collect();
+    for id in all.iter().filter(|a| best > 0 && common(a) == best).take(3) {
+        if !shown.contains(id) {
+            shown.push(id);
+        }
+    }
+    format!(
+        "{}{} ({} in all)",
+        shown.join(", "),
+        if shown.len() < all.len() { ", ..." } else { "" },
+        all.len()
+    )
+}
+
+fn not_found(dataset: &str, id: &str, where_: &Path, ids: &[String]) -> anyhow::Error {
+    anyhow!(
+        "{dataset}: no sequence '{id}' in {}; valid ids: {}",
+        where_.display(),
+        some_ids(ids.iter().map(String::as_str), id)
+    )
+}
+
+fn dataset_dir(root: Option<&Path>, name: &str) -> Result<PathBuf> {
+    let root = root.ok_or_else(|| {
+        anyhow!(
+            "{name}: SOM_DATASETS is not set and no --datasets DIR was given; the real datasets live in \
+             folders below that root ({name}/: {}); use --dataset synthetic to draw generated data",
+            datasets::how_to_get(name)
+        )
+    })?;
+    let dir = root.join(name);
+    if !dir.is_dir() {
+        bail!(
+            "{name}: not found at {} ({})",
+            dir.display(),
+            datasets::how_to_get(name)
+        );
+    }
+    Ok(dir)
+}
+
+/// UI-PRMD: reads only the positions and angles files of the repetition.
+fn load_ui_prmd(dir: &Path, id: &str) -> Result<(Sequence, String)> {
+    let files = find_files(dir, &|name| ui_prmd::parse_file_name(name).is_some())?;
+    let mut pairs: BTreeMap<String, (Option<PathBuf>, Option<PathBuf>)> = BTreeMap::new();
+    let mut wanted_key = None;
+    for path in files {
+        let in_vicon = path
+            .strip_prefix(dir)
+            .unwrap_or(&path)
+            .components()
+            .any(|c| c.as_os_str().eq_ignore_ascii_case("vicon"));
+        let Some((key, is_positions)) = path
+            .file_name()
+            .and_then(|n| n.to_str())
+            .and_then(ui_prmd::parse_file_name)
+        else {
+            continue;
+        };
+        if in_vicon {
+            continue;
+        }
+        if key.id() == id {
+            wanted_key = Some(key);
+        }
+        let slot = pairs.entry(key.id()).or_default();
+        let slot = if is_positions {
+            &mut slot.0
+        } else {
+            &mut slot.1
+        };
+        if slot.is_none() {
+            *slot = Some(path);
+        }
+    }
+    let ids: Vec<String> = pairs.keys().cloned().collect();
+    let (Some(key), Some((positions, angles))) = (wanted_key, pairs.remove(id)) else {
+        return Err(not_found("ui-prmd", id, dir, &ids));
+    };
+    let (positions, angles) = match (positions, angles) {
+        (Some(p), Some(a)) => (p, a),
+        (Some(p), None) => bail!(
+            "{}: no matching angles file (expected {id}_angles.txt[.gz] beside the positions, with _inc \
+             before the extension for an incorrect repetition)",
+            display_path(dir, &p)
+        ),
+        (None, Some(a)) => bail!(
+            "{}: no matching positions file (expected the {id} positions file)",
+            display_path(dir, &a)
+        ),
+        (None, None) => return Err(not_found("ui-prmd", id, dir, &ids)),
+    };
+    let source = format!(
+        "{} + {}",
+        display_path(dir, &positions),
+        display_path(dir, &angles)
+    );
+    let absolute = ui_prmd::load_pair(dir, &positions, &angles)?;
+    let label = usize::try_from(key.movement)
+        .ok()
+        .and_then(|m| m.checked_sub(1))
+        .and_then(|m| ui_prmd::MOVEMENTS.get(m))
+        .map_or_else(|| format!("m{:02}", key.movement), |name| name.to_string());
+    Ok((
+        Sequence {
+            id: key.id(),
+            subject: key.subject,
+            label: Some(label),
+            layout: Layout::UiPrmd,
+            frame_rate: ui_prmd::FRAME_RATE,
+            units: Units::Centimetres,
+            positions: absolute,
+            confidence: None,
+            correct: Some(key.correct),
+            repetition: Some(key.repetition),
+        },
+        source,
+    ))
+}
+
+fn is_cad60_name(name: &str) -> bool {
+    name.strip_suffix(".txt")
+        .is_some_and(|stem| stem.len() == 10 && stem.bytes().all(|b| b.is_ascii_digit()))
+}
+
+/// CAD-60: reads only `<id>.txt` and, for the label, `labels.csv`.
+fn load_cad60(dir: &Path, id: &str) -> Result<(Sequence, String)> {
+    let files = find_files(dir, &|name| is_cad60_name(name) || name == "labels.csv")?;
+    let (csv, skeletons): (Vec<&PathBuf>, Vec<&PathBuf>) = files
+        .iter()
+        .partition(|p| p.file_name().is_some_and(|n| n == "labels.csv"));
+    let stem = |p: &PathBuf| {
+        p.file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or_default()
+            .to_string()
+    };
+    let Some(path) = skeletons.iter().find(|p| stem(p) == id) else {
+        let mut ids: Vec<String> = skeletons.iter().map(|p| stem(p)).collect();
+        ids.sort();
+        ids.dedup();
+        return Err(not_found("cad60", id, dir, &ids));
+    };
+    let display = display_path(dir, path);
+    let bytes = std::fs::read(path).map_err(|source| LoadError::Io {
+        file: display.clone(),
+        source,
+    })?;
+    let skeleton = cad60::parse_skeleton(&bytes, &display)?;
+    if all_zero(skeleton.positions.as_slice().unwrap_or(&[])) {
+        bail!("{display}: every position is zero (no body tracked): nothing to draw");
+    }
+    let entry = match csv.first() {
+        Some(labels) => {
+            let label_display = display_path(dir, labels);
+            let bytes = std::fs::read(labels).map_err(|source| LoadError::Io {
+                file: label_display.clone(),
+                source,
+            })?;
+            cad60::parse_labels_csv(&bytes, &label_display)?.remove(id)
+        }
+        None => None,
+    };
+    let (subject, label) = match entry {
+        Some(e) => (e.person, e.activity),
+        None => (cad60::person_from_id(id).unwrap_or(0), None),
+    };
+    Ok((
+        Sequence {
+            id: id.to_string(),
+            subject,
+            label,
+            layout: Layout::Cad60,
+            frame_rate: cad60::FRAME_RATE,
+            units: Units::Millimetres,
+            positions: skeleton.positions,
+            confidence: Some(skeleton.confidence),
+            correct: None,
+            repetition: None,
+        },
+        display,
+    ))
+}
+
+fn from_dataset(name: &str, dir: &Path, dataset: datasets::Dataset, id: &str) -> Result<Sequence> {
+    if let Some(seq) = dataset.get(id) {
+        return Ok(seq.clone());
+    }
+    let ids: Vec<String> = dataset.sequences.iter().map(|s| s.id.clone()).collect();
+    Err(not_found(name, id, dir, &ids))
+}
+
+fn from_images(
+    name: &str,
+    dir: &Path,
+    dataset: datasets::ImageDataset,
+    id: &str,
+) -> Result<ImageSequence> {
+    let ids: Vec<String> = dataset.sequences.iter().map(|s| s.id.clone()).collect();
+    dataset
+        .sequences
+        .into_iter()
+        .find(|s| s.id == id)
+        .ok_or_else(|| not_found(name, id, dir, &ids))
+}
+
+/// Loads the sequence to draw, and says where it came from.
+fn load(args: &RenderArgs) -> Result<(Loaded, String)> {
+    let root = args.datasets.clone().or_else(datasets::dataset_root);
+    let id = args.sequence.as_str();
+    if args.dataset != "synthetic" && (args.layout.is_some() || args.seed.is_some()) {
+        bail!("--layout and --seed only apply to --dataset synthetic");
+    }
+    if let Some(path) = args.dataset.strip_prefix("csv:") {
+        let path = Path::new(path);
+        let dataset = datasets::generic_csv::load(path, &Default::default())?;
+        let source = path.display().to_string();
+        let seq = from_dataset("csv", path, dataset, id)?;
+        return Ok((Loaded::Skeleton(Box::new(seq)), source));
+    }
+    let skeleton = |seq: Sequence, source: String| Ok((Loaded::Skeleton(Box::new(seq)), source));
+    match args.dataset.as_str() {
+        "synthetic" => {
+            let layout = args.layout.unwrap_or(SynthConfig::default().layout);
+            let seed = args.seed.unwrap_or(SynthConfig::default().seed);
+            let seq = synthetic_sequence(id, layout, seed)?;
+            skeleton(
+                seq,
+                format!("synthetic generator (features::synth, seed {seed}, layout {layout})"),
+            )
+        }
+        "ui-prmd" => {
+            let dir = dataset_dir(root.as_deref(), "ui-prmd")?;
+            let (seq, source) = load_ui_prmd(&dir, id)?;
+            skeleton(seq, source)
+        }
+        "cad60" => {
+            let dir = dataset_dir(root.as_deref(), "cad60")?;
+            let (seq, source) = load_cad60(&dir, id)?;
+            skeleton(seq, source)
+        }
+        name @ ("msr-action3d" | "utkinect" | "kinect-v2") => {
+            let dir = dataset_dir(root.as_deref(), name)?;
+            let dataset = match name {
+                "msr-action3d" => datasets::msr_action3d::load(&dir)?,
+                "utkinect" => datasets::utkinect::load(&dir)?,
+                _ => datasets::kinect_v2::load(&dir)?,
+            };
+            let seq = from_dataset(name, &dir, dataset, id)?;
+            skeleton(seq, dir.display().to_string())
+        }
+        name @ ("weizmann" | "kth") => {
+            let dir = dataset_dir(root.as_deref(), name)?;
+            let dataset = if name == "weizmann" {
+                datasets::weizmann::load(&dir)?
+            } else {
+                datasets::kth::load(&dir)?
+            };
+            let seq = from_images(name, &dir, dataset, id)?;
+            Ok((Loaded::Images(seq), dir.display().to_string()))
+        }
+        other => bail!(
+            "unknown dataset '{other}'; expected one of {} or csv:PATH",
+            RENDER_DATASETS.join(", ")
+        ),
+    }
+}
+
+/// Positions prepared for drawing: metres, missing joints filled, turned to face `+z`, and which joint
+/// positions were filled `(frames, joints)`.
+pub struct Prepared {
+    /// The sequence to draw.
+    pub skeleton: SkeletonSequence,
+    /// `true` where the missing-joint policy replaced a position.
+    pub filled: Array2<bool>,
+}
+
+/// Converts a loaded sequence into what is drawn (see the module documentation): metres, the missing-joint
+/// policy applied (interpolation, threshold [`CONFIDENCE_THRESHOLD`]; never-seen joints put on their parent),
+/// and sensor-frame data turned to face `+z` when `turn_sensor_frame` and the body's mean depth is positive.
+pub fn prepare(seq: &Sequence, turn_sensor_frame: bool) -> Result<Prepared> {
+    let file = &seq.id;
+    if seq.frames() == 0 {
+        bail!("{file}: the sequence has no frames");
+    }
+    let layout = seq.layout;
+    let mut positions = seq.positions_in_metres();
+    let joints = layout.joint_count();
+    let frames = seq.frames();
+    let mut filled = Array2::from_elem((frames, joints), false);
+    let mut never_seen = vec![false; joints];
+    if let Some(conf) = &seq.confidence {
+        for j in 0..joints {
+            never_seen[j] = conf.column(j).iter().all(|&c| c < CONFIDENCE_THRESHOLD);
+        }
+        if never_seen.iter().all(|&n| n) {
+            bail!(
+                "{file}: no joint has confidence >= {CONFIDENCE_THRESHOLD} in any frame: nothing to draw"
+            );
+        }
+        filled = conf.mapv(|c| c < CONFIDENCE_THRESHOLD);
+        let raw = SkeletonSequence::new(layout, positions, Some(conf.clone()))
+            .with_context(|| format!("{file}: invalid positions"))?;
+        let config = MissingJoints {
+            policy: MissingJointPolicy::Interpolate,
+            confidence_threshold: CONFIDENCE_THRESHOLD,
+            unseen: UnseenJoint::Keep,
+        };
+        positions = fill_missing(&raw, &config)
+            .with_context(|| format!("{file}: filling missing joints"))?
+            .into_parts()
+            .1;
+        // Never-seen joints: onto the nearest seen ancestor (parents precede children), else the nearest seen
+        // descendant is not looked for; a root never seen takes the first seen joint.
+        let parents = layout.parents();
+        let fallback = never_seen.iter().position(|&n| !n).unwrap_or(0);
+        for j in 0..joints {
+            if !never_seen[j] {
+                continue;
+            }
+            let mut anchor = parents[j];
+            while let Some(a) = anchor {
+                if !never_seen[a] {
+                    break;
+                }
+                anchor = parents[a];
+            }
+            let anchor = anchor.unwrap_or(fallback);
+            for t in 0..frames {
+                for k in 0..3 {
+                    positions[[t, j, k]] = positions[[t, anchor, k]];
+                }
+            }
+        }
+    }
+    if turn_sensor_frame {
+        let mean_z = positions.index_axis(Axis(2), 2).mean().unwrap_or(0.0);
+        if mean_z > 0.0 {
+            positions.index_axis_mut(Axis(2), 0).mapv_inplace(|v| -v);
+            positions.index_axis_mut(Axis(2), 2).mapv_inplace(|v| -v);
+        }
+    }
+    let skeleton = SkeletonSequence::new(layout, positions, None)
+        .with_context(|| format!("{file}: invalid positions"))?;
+    Ok(Prepared { skeleton, filled })
+}
+
+/// The frames an output draws, 0-based, checked against the frame count.
+pub fn frames_to_draw(output: Output, frames: usize, id: &str) -> Result<Vec<usize>> {
+    if frames == 0 {
+        bail!("{id}: the sequence has no frames");
+    }
+    Ok(match output {
+        Output::Frame(None) => vec![frames / 2],
+        Output::Frame(Some(n)) => {
+            if n >= frames {
+                bail!(
+                    "{id}: --frame {n} is out of range: the sequence has {frames} frames (0 to {})",
+                    frames - 1
+                );
+            }
+            vec![n]
+        }
+        Output::Strip(n) => {
+            if n == 0 || n > 32 {
+                bail!("--strip {n}: expected 1 to 32 frames");
+            }
+            if n == 1 {
+                vec![frames / 2]
+            } else {
+                let mut picks: Vec<usize> = (0..n).map(|k| k * (frames - 1) / (n - 1)).collect();
+                picks.dedup();
+                picks
+            }
+        }
+        Output::Gif => {
+            let step = frames.div_ceil(GIF_MAX_FRAMES);
+            (0..frames).step_by(step).collect()
+        }
+    })
+}
+
+/// Draws the frames `picks`, all at one scale. With `recentre` (strips) each panel is centred horizontally on
+/// its own pose, heights staying comparable; otherwise (GIFs) one box holds every frame drawn, so that a
+/// person walking about moves in the picture. Never the whole sequence's box: a long take in which the
+/// person walks about would shrink every pose to a few pixels.
+fn draw_skeleton_frames(
+    prepared: &Prepared,
+    picks: &[usize],
+    view: View,
+    (width, height): (u32, u32),
+    recentre: bool,
+) -> Result<Vec<RgbImage>> {
+    let skeleton = &prepared.skeleton;
+    let layout = skeleton.layout();
+    let boxes = picks
+        .iter()
+        .map(|&t| BoundingBox::of_points(skeleton.positions().index_axis(Axis(0), t), view))
+        .collect::<features::Result<Vec<_>>>()?;
+    let union = boxes
+        .iter()
+        .copied()
+        .reduce(BoundingBox::union)
+        .ok_or_else(|| anyhow!("no frames to draw"))?;
+    let widest = boxes.iter().map(|b| b.max_h - b.min_h).fold(0.0, f64::max);
+    let margin = MARGIN.min(f64::from(width.min(height)) / 4.0);
+    let base = PoseStyle::by_side(layout);
+    picks
+        .iter()
+        .zip(&boxes)
+        .map(|(&t, own)| {
+            let bbox = if recentre {
+                let centre = (own.min_h + own.max_h) / 2.0;
+                BoundingBox {
+                    min_h: centre - widest / 2.0,
+                    max_h: centre + widest / 2.0,
+                    ..union
+                }
+            } else {
+                union
+            };
+            let projection = Projection::fit(bbox, view, width, height, margin)?;
+            let mut style = base.clone();
+            for j in 0..layout.joint_count() {
+                if prepared.filled[[t, j]] {
+                    style.joint_colours[j] = FILLED_COLOUR;
+                }
+            }
+            let mut canvas = Canvas::new(projection, WHITE);
+            canvas.draw_pose(skeleton.positions().index_axis(Axis(0), t), layout, &style)?;
+            Ok(canvas.into_image())
+        })
+        .collect()
+}
+
+fn image_frame(seq: &ImageSequence, t: usize, size: Option<(u32, u32)>) -> Result<RgbImage> {
+    let frame = seq.frames.index_axis(Axis(0), t);
+    let (h, w) = frame.dim();
+    let max = frame.iter().copied().max().unwrap_or(0);
+    // Masks are 0/1: draw them white on black; grey frames as they are.
+    let scale = if max <= 1 { 255u8 } else { 1 };
+    let (Ok(w32), Ok(h32)) = (u32::try_from(w), u32::try_from(h)) else {
+        bail!("{}: frame of {w} x {h} pixels is too large", seq.id);
+    };
+    let mut image = RgbImage::new(w32, h32);
+    for ((r, c), &v) in frame.indexed_iter() {
+        let g = v.saturating_mul(scale);
+        image.put_pixel(c as u32, r as u32, Rgb([g, g, g]));
+    }
+    Ok(match size {
+        Some((tw, th)) if (tw, th) != (w32, h32) => {
+            image::imageops::resize(&image, tw, th, image::imageops::FilterType::Nearest)
+        }
+        _ => image,
+    })
+}
+
+fn side_by_side(panels: &[RgbImage]) -> Result<RgbImage> {
+    let Some(first) = panels.first() else {
+        bail!("no frames to draw");
+    };
+    let (w, h) = first.dimensions();
+    let total = u32::try_from(panels.len())
+        .ok()
+        .and_then(|n| n.checked_mul(w))
+        .filter(|&t| t <= 8 * MAX_SIDE)
+        .ok_or_else(|| {
+            anyhow!(
+                "a strip of {} panels {w} pixels wide is too wide",
+                panels.len()
+            )
+        })?;
+    let mut strip = RgbImage::from_pixel(total, h, WHITE);
+    for (k, panel) in panels.iter().enumerate() {
+        image::imageops::replace(&mut strip, panel, i64::from(w) * k as i64, 0);
+    }
+    Ok(strip)
+}
+
+fn write_file(
+    out: &Path,
+    write: impl FnOnce(BufWriter<File>) -> features::Result<()>,
+) -> Result<()> {
+    if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent)
+            .with_context(|| format!("creating the folder {}", parent.display()))?;
+    }
+    let file = File::create(out).with_context(|| format!("creating {}", out.display()))?;
+    write(BufWriter::new(file)).with_context(|| format!("writing {}", out.display()))
+}
+
+/// Draws what `args` asks for and writes it to `args.out` (see the module documentation).
+pub fn render(args: &RenderArgs) -> Result<Rendered> {
+    let (loaded, source) = load(args)?;
+    let (id, label, frames, frame_rate) = match &loaded {
+        Loaded::Skeleton(s) => (s.id.clone(), s.label.clone(), s.frames(), s.frame_rate),
+        Loaded::Images(s) => (
+            s.id.clone(),
+            Some(s.label.clone()),
+            s.frame_count(),
+            s.frame_rate,
+        ),
+    };
+    let picks = frames_to_draw(args.output, frames, &id)?;
+    let mut filled = 0;
+    let images: Vec<RgbImage> = match &loaded {
+        Loaded::Skeleton(seq) => {
+            let prepared = prepare(seq, args.dataset != "synthetic")?;
+            filled = picks
+                .iter()
+                .map(|&t| prepared.filled.row(t).iter().filter(|&&f| f).count())
+                .sum();
+            draw_skeleton_frames(
+                &prepared,
+                &picks,
+                args.view,
+                args.size.unwrap_or(DEFAULT_SIZE),
+                matches!(args.output, Output::Strip(_)),
+            )?
+        }
+        Loaded::Images(seq) => picks
+            .iter()
+            .map(|&t| image_frame(seq, t, args.size))
+            .collect::<Result<_>>()?,
+    };
+    let image = match args.output {
+        Output::Gif => {
+            let step = picks.get(1).map_or(1, |&second| second - picks[0]);
+            let delay_ms = (1000.0 * step as f64 / frame_rate)
+                .round()
+                .clamp(10.0, 10_000.0) as u32;
+            write_file(&args.out, |w| encode_gif(&images, delay_ms, w))?;
+            images[0].clone()
+        }
+        Output::Frame(_) => {
+            write_file(&args.out, |w| encode_png(&images[0], w))?;
+            images[0].clone()
+        }
+        Output::Strip(_) => {
+            let strip = side_by_side(&images)?;
+            write_file(&args.out, |w| encode_png(&strip, w))?;
+            strip
+        }
+    };
+    Ok(Rendered {
+        out: args.out.clone(),
+        id,
+        label,
+        frames_drawn: picks,
+        frames,
+        width: image.width(),
+        height: image.height(),
+        filled,
+        source,
+    })
+}
+
+/// The command-line flags of `bench-eval render`.
+#[derive(Debug, Clone, clap::Args)]
+#[command(group(clap::ArgGroup::new("what").args(["frame", "gif", "strip"])))]
+pub struct RenderCmd {
+    /// The dataset: synthetic (no data needed), cad60, ui-prmd, msr-action3d, utkinect, kinect-v2,
+    /// weizmann, kth, or csv:PATH (the generic skeleton CSV, a file or a folder).
+    #[arg(long)]
+    pub dataset: String,
+    /// The sequence id as the loader names it: UI-PRMD m01_s01_e01 (correct) or m01_s01_e01_inc
+    /// (incorrect); CAD-60 the 10-digit take id such as 0510160858; synthetic
+    /// <action>[-<mistake>]-s<1..4>-r<1..3> such as squat-s1-r1 or squat-knees-in-s1-r1.
+    #[arg(long)]
+    pub sequence: String,
+    /// Draw this frame (0-based) as PNG [default: the middle frame].
+    #[arg(long)]
+    pub frame: Option<usize>,
+    /// Draw the whole sequence as a looping animated GIF. Sequences longer than 60 frames are subsampled
+    /// evenly to at most 60 frames (every k-th frame), with the frame delay keeping real time.
+    #[arg(long)]
+    pub gif: bool,
+    /// Draw N evenly spaced frames, first to last, side by side in one PNG (each panel --size).
+    #[arg(long, value_name = "N")]
+    pub strip: Option<usize>,
+    /// front (as the sensor sees the person) or side (from the person's left).
+    #[arg(long, default_value = "front", value_parser = parse_view)]
+    pub view: View,
+    /// Size of one drawing, WIDTHxHEIGHT pixels [default: 320x320; image datasets: their own size].
+    #[arg(long, value_parser = parse_size)]
+    pub size: Option<(u32, u32)>,
+    /// The dataset root [default: $SOM_DATASETS].
+    #[arg(long, value_name = "DIR")]
+    pub datasets: Option<PathBuf>,
+    /// Synthetic only: the joint layout (kinect-v2, kinect-v1, cad60, msr-action3d, ui-prmd, common13)
+    /// [default: kinect-v2].
+    #[arg(long, value_parser = |s: &str| Layout::from_name(s).map_err(|e| e.to_string()))]
+    pub layout: Option<Layout>,
+    /// Synthetic only: the generator's seed [default: 0].
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// The file to write (PNG, or GIF with --gif).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+impl RenderCmd {
+    /// The arguments of [`render`].
+    pub fn to_args(&self) -> RenderArgs {
+        let output = if self.gif {
+            Output::Gif
+        } else if let Some(n) = self.strip {
+            Output::Strip(n)
+        } else {
+            Output::Frame(self.frame)
+        };
+        RenderArgs {
+            dataset: self.dataset.clone(),
+            sequence: self.sequence.clone(),
+            output,
+            view: self.view,
+            size: self.size,
+            datasets: self.datasets.clone(),
+            layout: self.layout,
+            seed: self.seed,
+            out: self.out.clone(),
+        }
+    }
+}
+
+/// Runs `bench-eval render` and prints what was drawn.
+pub fn run_render(cmd: &RenderCmd) -> Result<()> {
+    let r = render(&cmd.to_args())?;
+    let frames = match r.frames_drawn.as_slice() {
+        [one] => format!("frame {one}"),
+        many => format!(
+            "{} frames ({}..{})",
+            many.len(),
+            many.first().copied().unwrap_or(0),
+            many.last().copied().unwrap_or(0)
+        ),
+    };
+    println!(
+        "wrote {} ({} x {} pixels): {} {}{}, {frames} of {}; {} joint positions filled; from {}",
+        r.out.display(),
+        r.width,
+        r.height,
+        cmd.dataset,
+        r.id,
+        r.label
+            .as_deref()
+            .map(|l| format!(" ({l})"))
+            .unwrap_or_default(),
+        r.frames,
+        r.filled,
+        r.source
+    );
+    Ok(())
+}
