@@ -50,6 +50,7 @@ pub(crate) fn two_nearest(rows: &[f64], dim: usize, x: &[f64]) -> ((usize, f64),
     (best, second)
 }
 
+#[cfg(test)]
 /// Gamma-GWR distance of one node: `sum_k alpha_k ||q_k - node_k||` over the K+1 levels.
 #[inline]
 pub(crate) fn context_distance(query: &[f64], node: &[f64], dim: usize, alphas: &[f64]) -> f64 {
@@ -62,6 +63,10 @@ pub(crate) fn context_distance(query: &[f64], node: &[f64], dim: usize, alphas: 
 }
 
 /// The two nearest nodes by the Gamma-GWR distance. `nodes` holds (K+1)*dim values a node.
+///
+/// Levels are summed in order and a node is dropped as soon as its partial sum reaches the current
+/// second-best distance: the remaining terms are non-negative and floating-point addition of
+/// non-negative terms never decreases, so the result is exactly that of the full scan.
 #[inline]
 pub(crate) fn two_nearest_context(
     nodes: &[f64],
@@ -72,13 +77,20 @@ pub(crate) fn two_nearest_context(
     let stride = dim * alphas.len();
     let mut best = (0usize, f64::INFINITY);
     let mut second = (0usize, f64::INFINITY);
-    for (j, node) in nodes.chunks_exact(stride).enumerate() {
-        let d = context_distance(query, node, dim, alphas);
-        if d < best.1 {
+    'nodes: for (j, node) in nodes.chunks_exact(stride).enumerate() {
+        let mut total = 0.0;
+        for (k, &alpha) in alphas.iter().enumerate() {
+            let span = k * dim..(k + 1) * dim;
+            total += alpha * distance(&query[span.clone()], &node[span]);
+            if total >= second.1 {
+                continue 'nodes;
+            }
+        }
+        if total < best.1 {
             second = best;
-            best = (j, d);
-        } else if d < second.1 {
-            second = (j, d);
+            best = (j, total);
+        } else {
+            second = (j, total);
         }
     }
     if second.1 == f64::INFINITY {
@@ -101,6 +113,25 @@ mod tests {
                 (squared_distance(&a, &b) - naive).abs() < 1e-12,
                 "len {len}"
             );
+        }
+    }
+
+    #[test]
+    fn pruned_context_scan_equals_the_full_scan() {
+        let dim = 5;
+        let alphas = [0.5, 0.3, 0.2];
+        let nodes: Vec<f64> = (0..60 * 15).map(|i| ((i * 7919) % 97) as f64 / 97.0).collect();
+        for q in 0..20 {
+            let query: Vec<f64> = (0..15).map(|i| (((i + q) * 31) % 89) as f64 / 89.0).collect();
+            let mut all: Vec<(usize, f64)> = nodes
+                .chunks_exact(15)
+                .enumerate()
+                .map(|(j, n)| (j, context_distance(&query, n, dim, &alphas)))
+                .collect();
+            all.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+            let (b, s) = two_nearest_context(&nodes, dim, &alphas, &query);
+            assert_eq!((b.0, s.0), (all[0].0, all[1].0));
+            assert_eq!((b.1, s.1), (all[0].1, all[1].1));
         }
     }
 
