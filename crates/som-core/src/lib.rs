@@ -59,3 +59,8 @@ pub use step::{Bmu, InferenceState, Removal, Step};
 pub use train::{
     train, ContextReset, EpochMetrics, Progress, SequenceRef, TrainOptions, TrainReport,
 };
+
+/// The README's library example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+pub struct ReadmeDoctests;
