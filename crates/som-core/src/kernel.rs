@@ -1,7 +1,18 @@
 //! The distance kernels of the BMU scan. Fixed accumulation order, so results never depend on threads.
+//!
+//! The scans are `#[inline(always)]` so that [`dispatch`] can compile them for the widest vector unit the
+//! processor has (pulp's runtime detection, safe code). The arithmetic is the same on every path: Rust
+//! never fuses or reorders floating-point operations, and the eight accumulators fix the summation
+//! order, so wider vectors only pack more of the same operations into one instruction.
+
+/// Runs `f` compiled for the best instruction set found at run time (AVX2 and FMA where present).
+#[inline(always)]
+pub(crate) fn dispatch<R>(f: impl FnOnce() -> R) -> R {
+    pulp::Arch::new().dispatch(f)
+}
 
 /// Squared Euclidean distance with eight independent accumulators (vectorises well, fixed order).
-#[inline]
+#[inline(always)]
 pub(crate) fn squared_distance(a: &[f64], b: &[f64]) -> f64 {
     debug_assert_eq!(a.len(), b.len());
     let mut acc = [0.0f64; 8];
@@ -24,14 +35,14 @@ pub(crate) fn squared_distance(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// Euclidean distance, `sqrt(sum((a - b)^2))`.
-#[inline]
+#[inline(always)]
 pub(crate) fn distance(a: &[f64], b: &[f64]) -> f64 {
     squared_distance(a, b).sqrt()
 }
 
 /// The two nearest rows of `rows` (row-major, `dim` wide) to `x` by squared Euclidean distance.
 /// Ties go to the lowest id. Returns ((best, best_sq), (second, second_sq)); second is best when only one row.
-#[inline]
+#[inline(always)]
 pub(crate) fn two_nearest(rows: &[f64], dim: usize, x: &[f64]) -> ((usize, f64), (usize, f64)) {
     let mut best = (0usize, f64::INFINITY);
     let mut second = (0usize, f64::INFINITY);
@@ -52,7 +63,7 @@ pub(crate) fn two_nearest(rows: &[f64], dim: usize, x: &[f64]) -> ((usize, f64),
 
 #[cfg(test)]
 /// Gamma-GWR distance of one node: `sum_k alpha_k ||q_k - node_k||` over the K+1 levels.
-#[inline]
+#[inline(always)]
 pub(crate) fn context_distance(query: &[f64], node: &[f64], dim: usize, alphas: &[f64]) -> f64 {
     let mut total = 0.0;
     for (k, &alpha) in alphas.iter().enumerate() {
@@ -67,7 +78,7 @@ pub(crate) fn context_distance(query: &[f64], node: &[f64], dim: usize, alphas: 
 /// Levels are summed in order and a node is dropped as soon as its partial sum reaches the current
 /// second-best distance: the remaining terms are non-negative and floating-point addition of
 /// non-negative terms never decreases, so the result is exactly that of the full scan.
-#[inline]
+#[inline(always)]
 pub(crate) fn two_nearest_context(
     nodes: &[f64],
     dim: usize,
@@ -120,9 +131,13 @@ mod tests {
     fn pruned_context_scan_equals_the_full_scan() {
         let dim = 5;
         let alphas = [0.5, 0.3, 0.2];
-        let nodes: Vec<f64> = (0..60 * 15).map(|i| ((i * 7919) % 97) as f64 / 97.0).collect();
+        let nodes: Vec<f64> = (0..60 * 15)
+            .map(|i| ((i * 7919) % 97) as f64 / 97.0)
+            .collect();
         for q in 0..20 {
-            let query: Vec<f64> = (0..15).map(|i| (((i + q) * 31) % 89) as f64 / 89.0).collect();
+            let query: Vec<f64> = (0..15)
+                .map(|i| (((i + q) * 31) % 89) as f64 / 89.0)
+                .collect();
             let mut all: Vec<(usize, f64)> = nodes
                 .chunks_exact(15)
                 .enumerate()
