@@ -149,7 +149,15 @@ pub fn run_train(args: &TrainArgs) -> Result<serde_json::Value> {
         "labels": net.labels().names(),
         "parameters": NetworkConfig::from_params(&net.params()),
         "model": args.out.display().to_string(),
+        "peak_rss_kb": peak_rss_kb(),
     }))
+}
+
+/// Peak resident memory of this process in KiB (Linux `VmHWM`), when the platform tells.
+pub fn peak_rss_kb() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
 }
 
 /// `inspect`: a summary, or with `json` every node's weight, edges, habituation and labels.
