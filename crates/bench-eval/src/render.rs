@@ -555,6 +555,19 @@ fn load(args: &RenderArgs) -> Result<(Loaded, String)> {
     }
 }
 
+/// Loads the skeleton sequence that `args` names (dataset, sequence, root, synthetic layout and seed), with
+/// a description of where it came from; an error for the image datasets (Weizmann, KTH).
+pub fn load_skeleton(args: &RenderArgs) -> Result<(Sequence, String)> {
+    match load(args)? {
+        (Loaded::Skeleton(seq), source) => Ok((*seq, source)),
+        (Loaded::Images(seq), source) => bail!(
+            "{}: {} is a sequence of images ({source}), not a skeleton",
+            args.dataset,
+            seq.id
+        ),
+    }
+}
+
 /// Positions prepared for drawing: metres, missing joints filled, turned to face `+z`, and which joint
 /// positions were filled `(frames, joints)`.
 pub struct Prepared {
@@ -579,17 +592,20 @@ pub fn prepare(seq: &Sequence, turn_sensor_frame: bool) -> Result<Prepared> {
     let mut filled = Array2::from_elem((frames, joints), false);
     let mut never_seen = vec![false; joints];
     if let Some(conf) = &seq.confidence {
-        for j in 0..joints {
-            never_seen[j] = conf.column(j).iter().all(|&c| c < CONFIDENCE_THRESHOLD);
-        }
+        // Checks the shapes (confidence `(frames, joints)`) and values before anything is indexed.
+        let raw = SkeletonSequence::new(layout, positions, Some(conf.clone()))
+            .with_context(|| format!("{file}: invalid positions or confidences"))?;
+        never_seen = conf
+            .columns()
+            .into_iter()
+            .map(|c| c.iter().all(|&v| v < CONFIDENCE_THRESHOLD))
+            .collect();
         if never_seen.iter().all(|&n| n) {
             bail!(
                 "{file}: no joint has confidence >= {CONFIDENCE_THRESHOLD} in any frame: nothing to draw"
             );
         }
         filled = conf.mapv(|c| c < CONFIDENCE_THRESHOLD);
-        let raw = SkeletonSequence::new(layout, positions, Some(conf.clone()))
-            .with_context(|| format!("{file}: invalid positions"))?;
         let config = MissingJoints {
             policy: MissingJointPolicy::Interpolate,
             confidence_threshold: CONFIDENCE_THRESHOLD,
