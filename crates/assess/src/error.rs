@@ -1,0 +1,69 @@
+//! The crate's error type, split by phase: parameters, input data, model files, and the errors of the
+//! crates underneath.
+
+/// Everything that can go wrong in `assess`. No function of the crate panics on bad input.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum AssessError {
+    /// A parameter outside its range; carries the parameter's name, the bad value and the range.
+    #[error("{name} must be {expected}, got {value}")]
+    Param {
+        /// The parameter's name as in [`crate::AssessParams`].
+        name: &'static str,
+        /// The bad value.
+        value: f64,
+        /// The range, in words.
+        expected: &'static str,
+    },
+    /// No training repetition has the three frames a repetition needs (a pose, a motion, a transition).
+    #[error("need at least one training repetition with 3 or more frames, got {usable} usable of {given}")]
+    NotEnoughData {
+        /// Repetitions given.
+        given: usize,
+        /// Repetitions with 3 or more frames.
+        usable: usize,
+    },
+    /// Training data without any variation: the normalisation would divide by zero.
+    #[error("the training {stream} values do not vary (total standard deviation {spread}); cannot normalise")]
+    Degenerate {
+        /// `pose` or `motion`.
+        stream: &'static str,
+        /// The total standard deviation found.
+        spread: f64,
+    },
+    /// A pose vector of the wrong length or with a non-finite value.
+    #[error("pose vector: {0}")]
+    BadPose(String),
+    /// A model file that cannot be decoded.
+    #[error("model file: cannot decode: {0}")]
+    Decode(String),
+    /// A model that cannot be encoded.
+    #[error("model file: cannot encode: {0}")]
+    Encode(String),
+    /// A model file of another format version.
+    #[error("model file: format version {found} is not supported (this build reads version {supported})")]
+    Version {
+        /// The version in the file.
+        found: u32,
+        /// The version this build reads.
+        supported: u32,
+    },
+    /// A model file whose contents are inconsistent.
+    #[error("model file: invalid: {0}")]
+    Invalid(String),
+    /// From `features` (encodings, drawing).
+    #[error(transparent)]
+    Feature(#[from] features::FeatureError),
+    /// From `som-core` (network parameters, data, snapshots).
+    #[error(transparent)]
+    Som(#[from] som_core::SomError),
+    /// From `som-core` input checks.
+    #[error(transparent)]
+    Data(#[from] som_core::DataError),
+    /// From `som-core` network snapshots inside a model file.
+    #[error(transparent)]
+    Snapshot(#[from] som_core::SnapshotError),
+}
+
+/// `Result` with [`AssessError`].
+pub type Result<T> = std::result::Result<T, AssessError>;

@@ -1,0 +1,275 @@
+//! Integration tests on synthetic squats (features::synth): detection, prediction, per-joint feedback,
+//! persistence, streaming, pictures.
+
+use std::sync::OnceLock;
+
+use assess::render::{render_repetition, RenderOptions};
+use assess::{auc, AssessParams, AssessmentModel, FeedbackInput, JOINTS, OMEGA_DIM};
+use features::synth::{generate_sequence, Action, Mistake, SynthConfig};
+use features::{Layout, SkeletonSequence};
+
+fn config() -> SynthConfig {
+    SynthConfig {
+        layout: Layout::UiPrmd,
+        ..SynthConfig::default()
+    }
+}
+
+fn squat(subject: usize, mistake: Option<Mistake>, repetition: usize) -> SkeletonSequence {
+    generate_sequence(&config(), subject, Action::Squat, mistake, repetition)
+        .expect("synthetic squat")
+        .skeleton
+}
+
+fn fast_params() -> AssessParams {
+    AssessParams {
+        layer1_epochs: 5,
+        integration_epochs: 8,
+        ..AssessParams::default()
+    }
+}
+
+/// One model for the tests that only read it: subject 0, correct repetitions 0..6.
+fn model() -> &'static AssessmentModel {
+    static MODEL: OnceLock<AssessmentModel> = OnceLock::new();
+    MODEL.get_or_init(|| {
+        let train: Vec<_> = (0..6).map(|r| squat(0, None, r)).collect();
+        AssessmentModel::fit(&fast_params(), &train, "m").expect("training")
+    })
+}
+
+#[test]
+fn mistakes_score_higher_than_held_out_correct_squats() {
+    let m = model();
+    let correct: Vec<f64> = (6..10)
+        .map(|r| m.assess(&squat(0, None, r)).unwrap().score)
+        .collect();
+    for mistake in [Mistake::KneesIn, Mistake::TooShallow] {
+        let wrong: Vec<f64> = (0..4)
+            .map(|r| m.assess(&squat(0, Some(mistake), r)).unwrap().score)
+            .collect();
+        let area = auc(&correct, &wrong).unwrap();
+        eprintln!("{mistake:?}: correct {correct:?} wrong {wrong:?} auc {area}");
+        assert!(area >= 0.9, "{mistake:?}: AUC {area}");
+        let flagged = (0..4)
+            .filter(|&r| m.assess(&squat(0, Some(mistake), r)).unwrap().flagged)
+            .count();
+        let false_alarms = (6..10)
+            .filter(|&r| m.assess(&squat(0, None, r)).unwrap().flagged)
+            .count();
+        assert!(
+            flagged > false_alarms,
+            "{mistake:?}: {flagged} of 4 flagged against {false_alarms} of 4 correct"
+        );
+    }
+    eprintln!(
+        "thresholds {:?}, nodes {:?}",
+        m.thresholds(),
+        m.node_counts()
+    );
+}
+
+#[test]
+fn knees_in_is_attributed_to_the_knees() {
+    let m = model();
+    // Mean per-joint error (predicted minus observed position) over a repetition.
+    let mean_errors = |seq: &SkeletonSequence| {
+        let a = m.assess(seq).unwrap();
+        let mut totals = [0.0; JOINTS];
+        let mut n = 0.0;
+        for f in &a.frames {
+            for (j, jf) in f.joints.iter().enumerate() {
+                totals[j] += jf.error;
+            }
+            n += (!f.joints.is_empty()) as u8 as f64;
+        }
+        totals.map(|t| t / n)
+    };
+    let mut wrong = [0.0; JOINTS];
+    let mut right = [0.0; JOINTS];
+    for r in 0..3 {
+        let w = mean_errors(&squat(0, Some(Mistake::KneesIn), r));
+        let c = mean_errors(&squat(0, None, 7 + r));
+        for j in 0..JOINTS {
+            wrong[j] += w[j];
+            right[j] += c[j];
+        }
+    }
+    // The knees (common 10 and 12) gain the most error over held-out correct squats.
+    let gain: Vec<f64> = (0..JOINTS).map(|j| wrong[j] - right[j]).collect();
+    let mut order: Vec<usize> = (0..JOINTS).collect();
+    order.sort_by(|&x, &y| gain[y].total_cmp(&gain[x]));
+    eprintln!("error gain by joint {gain:?}");
+    assert!(
+        order[..2].contains(&10) && order[..2].contains(&12),
+        "the knees should gain the most error: {order:?}"
+    );
+}
+
+#[test]
+fn recursive_prediction_has_the_asked_length_and_moves_on() {
+    let m = model();
+    let a = m.assess(&squat(0, None, 7)).unwrap();
+    assert!(a.frames.len() > 10);
+    let mut assessor = m.assessor();
+    let seq = squat(0, None, 7);
+    for t in 0..10 {
+        assessor
+            .push_frame(seq.frame(t).unwrap(), seq.layout())
+            .unwrap();
+    }
+    for steps in [0, 1, 5, 30, 100] {
+        let future = assessor.continuation(steps).unwrap();
+        assert_eq!(future.shape(), &[steps, JOINTS, 3]);
+        assert!(future.iter().all(|v| v.is_finite()));
+    }
+    let future = assessor.continuation(30).unwrap();
+    let first = future.index_axis(ndarray::Axis(0), 0);
+    let last = future.index_axis(ndarray::Axis(0), 29);
+    let moved = (&first - &last).mapv(|v| v * v).sum().sqrt();
+    assert!(moved > 0.01, "the continuation stands still ({moved} m)");
+    // The first step is Eq. 12 exactly: the node whose context is nearest to the query.
+    let omega = vec![0.0; OMEGA_DIM];
+    let one = m.predict(&omega, 1, 0).unwrap();
+    let net = m.integration_network();
+    let nearest = (0..som_core::GrowingNetwork::node_count(net))
+        .min_by(|&x, &y| {
+            let d = |j: usize| net.context_vector(j, 1).iter().map(|c| c * c).sum::<f64>();
+            d(x).total_cmp(&d(y))
+        })
+        .unwrap();
+    assert_eq!(
+        one.row(0).to_vec(),
+        som_core::GrowingNetwork::weight(net, nearest).to_vec()
+    );
+    assert!(m.predict(&[0.0; 3], 4, 1).is_err());
+}
+
+#[test]
+fn per_joint_feedback_sums_to_the_total() {
+    let m = model();
+    for seq in [squat(0, None, 8), squat(0, Some(Mistake::KneesIn), 2)] {
+        let a = m.assess(&seq).unwrap();
+        let mut checked = 0;
+        for f in &a.frames {
+            let Some(total) = f.feedback else {
+                assert!(f.joints.is_empty());
+                continue;
+            };
+            let sum: f64 = f.joints.iter().map(|j| j.feedback * j.feedback).sum();
+            assert!((sum.sqrt() - total).abs() <= 1e-9 * total.max(1.0));
+            for j in &f.joints {
+                let norm = j.correction.iter().map(|v| v * v).sum::<f64>().sqrt();
+                assert!((norm - j.error).abs() < 1e-12);
+            }
+            checked += 1;
+        }
+        assert_eq!(checked, seq.frames() - 2);
+    }
+}
+
+#[test]
+fn save_and_load_give_the_same_model_and_answers() {
+    let m = model();
+    let bytes = m.to_bytes().unwrap();
+    let back = AssessmentModel::from_bytes(&bytes).unwrap();
+    // The networks' scratch buffers are not part of a model; the file and every answer must be the same.
+    assert_eq!(back.to_bytes().unwrap(), bytes);
+    assert_eq!(back.thresholds(), m.thresholds());
+    assert_eq!(back.normaliser(), m.normaliser());
+    let seq = squat(0, Some(Mistake::TooShallow), 3);
+    let (x, y) = (back.assess(&seq).unwrap(), m.assess(&seq).unwrap());
+    for (a, b) in x.frames.iter().zip(&y.frames) {
+        assert_eq!(a, b, "frame {}", a.frame);
+    }
+    // (The per-frame curves hold NaN for the first two frames, so compare them bit for bit.)
+    let bits = |v: &[f64]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&x.feedback), bits(&y.feedback));
+    assert_eq!(bits(&x.feedback_baseline), bits(&y.feedback_baseline));
+    assert_eq!(
+        (x.score, x.flagged, x.mistake_frames),
+        (y.score, y.flagged, y.mistake_frames)
+    );
+    // Broken files are errors, not panics.
+    assert!(AssessmentModel::from_bytes(&bytes[..bytes.len() / 2]).is_err());
+    assert!(AssessmentModel::from_bytes(b"not a model").is_err());
+    let snapshot = som_core::Network::Gwr(m.pose_network().clone())
+        .to_snapshot()
+        .unwrap();
+    assert!(AssessmentModel::from_bytes(&snapshot).is_err());
+}
+
+#[test]
+fn streaming_equals_batch_and_bad_frames_are_errors() {
+    let m = model();
+    let seq = squat(0, Some(Mistake::KneesIn), 0);
+    let batch = m.assess(&seq).unwrap();
+    let mut a = m.assessor();
+    for t in 0..seq.frames() {
+        let f = a.push_frame(seq.frame(t).unwrap(), seq.layout()).unwrap();
+        assert_eq!(f, batch.frames[t]);
+    }
+    assert!(a.push_pose(&[0.0; 5], 1.0).is_err());
+    assert!(a.push_pose(&[f64::NAN; 39], 1.0).is_err());
+    let wrong_shape = ndarray::Array2::<f64>::zeros((3, 3));
+    assert!(a.push_frame(wrong_shape.view(), Layout::UiPrmd).is_err());
+}
+
+#[test]
+fn training_without_usable_data_is_an_error() {
+    let short =
+        SkeletonSequence::new(Layout::UiPrmd, ndarray::Array3::zeros((2, 22, 3)), None).unwrap();
+    assert!(AssessmentModel::fit(&fast_params(), &[short], "cm").is_err());
+    assert!(AssessmentModel::fit(&fast_params(), &[], "cm").is_err());
+}
+
+#[test]
+fn chapter_feedback_on_bmu_weights_also_separates() {
+    let mut p = fast_params();
+    p.feedback_input = FeedbackInput::BmuWeights;
+    let train: Vec<_> = (0..6).map(|r| squat(1, None, r)).collect();
+    let m = AssessmentModel::fit(&p, &train, "m").unwrap();
+    let correct: Vec<f64> = (6..9)
+        .map(|r| m.assess(&squat(1, None, r)).unwrap().score)
+        .collect();
+    let wrong: Vec<f64> = (0..3)
+        .map(|r| {
+            m.assess(&squat(1, Some(Mistake::TooShallow), r))
+                .unwrap()
+                .score
+        })
+        .collect();
+    let area = auc(&correct, &wrong).unwrap();
+    eprintln!("bmu-weights: correct {correct:?} wrong {wrong:?} auc {area}");
+    assert!(area >= 0.75, "AUC {area}");
+}
+
+#[test]
+fn pictures_show_red_joints_only_in_mistakes_and_a_fading_prediction() {
+    let m = model();
+    let options = RenderOptions {
+        width: 120,
+        height: 120,
+        ..RenderOptions::default()
+    };
+    let wrong = render_repetition(m, &squat(0, Some(Mistake::KneesIn), 0), &options).unwrap();
+    assert_eq!(wrong.frames.len(), wrong.assessment.frames.len());
+    let red_frames = wrong.red_joints.iter().filter(|r| !r.is_empty()).count();
+    assert!(red_frames > 0, "a knees-in squat should show red joints");
+    let is_red = |p: &image::Rgb<u8>| p.0 == features::draw::RED.0;
+    let red_pixels: usize = wrong
+        .frames
+        .iter()
+        .map(|f| f.pixels().filter(|p| is_red(p)).count())
+        .sum();
+    assert!(red_pixels > 0);
+    // Violet-ish pixels (the prediction) appear once the stream has two frames.
+    let violet = |p: &image::Rgb<u8>| {
+        let [r, g, b] = p.0.map(i32::from);
+        b > g + 40 && r > g + 20
+    };
+    assert!(wrong.frames[10].pixels().any(violet));
+    let mut gif = Vec::new();
+    features::draw::encode_gif(&wrong.frames, 33, &mut gif).unwrap();
+    assert_eq!(&gif[..3], b"GIF");
+}
