@@ -870,7 +870,7 @@ pub struct RenderCmd {
     pub dataset: String,
     /// The sequence id as the loader names it: UI-PRMD m01_s01_e01 (correct) or m01_s01_e01_inc
     /// (incorrect); CAD-60 the 10-digit take id such as 0510160858; synthetic
-    /// <action>[-<mistake>]-s<1..4>-r<1..3> such as squat-s1-r1 or squat-knees-in-s1-r1.
+    /// ACTION[-MISTAKE]-sS-rR (S 1-4, R 1-3) such as squat-s1-r1 or squat-knees-in-s1-r1.
     #[arg(long)]
     pub sequence: String,
     /// Draw this frame (0-based) as PNG [default: the middle frame].
