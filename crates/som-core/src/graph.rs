@@ -1,7 +1,9 @@
 //! The undirected edge set: one small sorted adjacency list per node, each entry (neighbour, age).
 //!
-//! Both endpoints store the edge with the same age, so ageing touches both sides. No self-loops, no
-//! duplicates; node ids are dense `0..len`.
+//! Both endpoints store the edge with the same stored value, so ageing at a node touches both sides. No
+//! self-loops, no duplicates; node ids are dense `0..len`. An edge's age is its stored value plus a graph-wide
+//! offset, so that ageing every edge (the author's global ageing) is one increment instead of a pass over
+//! every adjacency list.
 
 use serde::{Deserialize, Serialize};
 
@@ -9,6 +11,9 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Graph {
     adjacency: Vec<Vec<(u32, u32)>>,
+    /// Added to every stored value to give the age (wrapping arithmetic).
+    #[serde(default)]
+    offset: u32,
 }
 
 impl Graph {
@@ -16,6 +21,7 @@ impl Graph {
     pub fn with_nodes(nodes: usize) -> Self {
         Self {
             adjacency: vec![Vec::new(); nodes],
+            offset: 0,
         }
     }
 
@@ -35,9 +41,18 @@ impl Graph {
         self.adjacency.len() - 1
     }
 
-    /// The neighbours of `node` with the edge ages, sorted by neighbour id.
+    /// The neighbours of `node` with a stored value each (not the age: see [`Graph::age`]), sorted by
+    /// neighbour id.
     pub fn neighbors(&self, node: usize) -> &[(u32, u32)] {
         &self.adjacency[node]
+    }
+
+    fn stored(&self, age: u32) -> u32 {
+        age.wrapping_sub(self.offset)
+    }
+
+    fn effective(&self, stored: u32) -> u32 {
+        stored.wrapping_add(self.offset)
     }
 
     /// Degree of `node`.
@@ -50,7 +65,7 @@ impl Graph {
         let list = &self.adjacency[a];
         list.binary_search_by_key(&(b as u32), |e| e.0)
             .ok()
-            .map(|i| list[i].1)
+            .map(|i| self.effective(list[i].1))
     }
 
     fn set_half(&mut self, a: usize, b: usize, age: u32) {
@@ -77,8 +92,9 @@ impl Graph {
         if a == b {
             return;
         }
-        self.set_half(a, b, age);
-        self.set_half(b, a, age);
+        let stored = self.stored(age);
+        self.set_half(a, b, stored);
+        self.set_half(b, a, stored);
     }
 
     /// Removes edge a-b; returns whether it existed.
@@ -88,12 +104,12 @@ impl Graph {
         removed
     }
 
-    /// Ages every edge at `node` by one, saturating.
+    /// Ages every edge at `node` by one.
     pub fn age_edges_at(&mut self, node: usize) {
         let count = self.adjacency[node].len();
         for i in 0..count {
             let (other, age) = self.adjacency[node][i];
-            let age = age.saturating_add(1);
+            let age = age.wrapping_add(1);
             self.adjacency[node][i].1 = age;
             let list = &mut self.adjacency[other as usize];
             if let Ok(k) = list.binary_search_by_key(&(node as u32), |e| e.0) {
@@ -102,13 +118,9 @@ impl Graph {
         }
     }
 
-    /// Ages every edge of the graph by one, saturating.
+    /// Ages every edge of the graph by one (one increment of the offset).
     pub fn age_all_edges(&mut self) {
-        for list in &mut self.adjacency {
-            for entry in list.iter_mut() {
-                entry.1 = entry.1.saturating_add(1);
-            }
-        }
+        self.offset = self.offset.wrapping_add(1);
     }
 
     /// Removes the edges at `node` older than `max_age`; pushes the far endpoints of removed edges to
@@ -117,8 +129,8 @@ impl Graph {
         let mut removed = 0;
         let mut i = 0;
         while i < self.adjacency[node].len() {
-            let (other, age) = self.adjacency[node][i];
-            if age > max_age {
+            let (other, stored) = self.adjacency[node][i];
+            if self.effective(stored) > max_age {
                 self.adjacency[node].remove(i);
                 self.remove_half(other as usize, node);
                 touched.push(other as usize);
@@ -136,10 +148,11 @@ impl Graph {
     /// Removes every edge older than `max_age`; pushes both endpoints of removed edges to `touched`.
     pub fn prune_all_edges(&mut self, max_age: u32, touched: &mut Vec<usize>) -> usize {
         let mut removed = 0;
+        let offset = self.offset;
         for (node, list) in self.adjacency.iter_mut().enumerate() {
             let before = list.len();
-            list.retain(|&(other, age)| {
-                if age > max_age {
+            list.retain(|&(other, stored)| {
+                if stored.wrapping_add(offset) > max_age {
                     touched.push(other as usize);
                     false
                 } else {
@@ -185,9 +198,9 @@ impl Graph {
     pub fn edges(&self) -> Vec<(u32, u32, u32)> {
         let mut out = Vec::with_capacity(self.edge_count());
         for (a, list) in self.adjacency.iter().enumerate() {
-            for &(b, age) in list {
+            for &(b, stored) in list {
                 if (a as u32) < b {
-                    out.push((a as u32, b, age));
+                    out.push((a as u32, b, self.effective(stored)));
                 }
             }
         }
@@ -220,7 +233,8 @@ impl Graph {
                     return Err(format!("adjacency of {a} not sorted or duplicated"));
                 }
             }
-            for &(b, age) in list {
+            for &(b, stored) in list {
+                let age = self.effective(stored);
                 if b as usize == a {
                     return Err(format!("self-loop at {a}"));
                 }

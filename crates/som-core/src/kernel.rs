@@ -34,6 +34,39 @@ pub(crate) fn squared_distance(a: &[f64], b: &[f64]) -> f64 {
     ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7])) + tail
 }
 
+/// [`squared_distance`], or None as soon as a partial sum reaches `limit` (checked after every 16
+/// values). The partial sum combines the same accumulators the full sum does, and every term is
+/// non-negative, so a None means the full result would be `>= limit` too; a Some is bit-identical to
+/// [`squared_distance`].
+#[inline(always)]
+pub(crate) fn squared_distance_bounded(a: &[f64], b: &[f64], limit: f64) -> Option<f64> {
+    debug_assert_eq!(a.len(), b.len());
+    let mut acc = [0.0f64; 8];
+    let chunks_a = a.chunks_exact(8);
+    let chunks_b = b.chunks_exact(8);
+    let rest_a = chunks_a.remainder();
+    let rest_b = chunks_b.remainder();
+    for (c, (ca, cb)) in chunks_a.zip(chunks_b).enumerate() {
+        for i in 0..8 {
+            let d = ca[i] - cb[i];
+            acc[i] += d * d;
+        }
+        if c % 2 == 1 {
+            let partial =
+                ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7]));
+            if partial >= limit {
+                return None;
+            }
+        }
+    }
+    let mut tail = 0.0;
+    for (x, y) in rest_a.iter().zip(rest_b) {
+        let d = x - y;
+        tail += d * d;
+    }
+    Some(((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7])) + tail)
+}
+
 /// Euclidean distance, `sqrt(sum((a - b)^2))`.
 #[inline(always)]
 pub(crate) fn distance(a: &[f64], b: &[f64]) -> f64 {
@@ -47,7 +80,10 @@ pub(crate) fn two_nearest(rows: &[f64], dim: usize, x: &[f64]) -> ((usize, f64),
     let mut best = (0usize, f64::INFINITY);
     let mut second = (0usize, f64::INFINITY);
     for (j, w) in rows.chunks_exact(dim).enumerate() {
-        let d = squared_distance(x, w);
+        // A node whose partial sum reaches the second best can be neither best nor second.
+        let Some(d) = squared_distance_bounded(x, w, second.1) else {
+            continue;
+        };
         if d < best.1 {
             second = best;
             best = (j, d);
@@ -89,8 +125,22 @@ pub(crate) fn two_nearest_context(
     let mut best = (0usize, f64::INFINITY);
     let mut second = (0usize, f64::INFINITY);
     'nodes: for (j, node) in nodes.chunks_exact(stride).enumerate() {
-        let mut total = 0.0;
-        for (k, &alpha) in alphas.iter().enumerate() {
+        // Level 0 first, abandoned early when even its partial sum puts the node past the second best:
+        // alpha_0 sqrt(ss) >= second  <=  ss >= (second / alpha_0)^2, with a relative margin far above
+        // the rounding of that bound, so no node that could win is dropped.
+        let bound = if second.1.is_finite() {
+            (second.1 / alphas[0]).powi(2) * (1.0 + 1e-9)
+        } else {
+            f64::INFINITY
+        };
+        let Some(ss0) = squared_distance_bounded(&query[..dim], &node[..dim], bound) else {
+            continue;
+        };
+        let mut total = alphas[0] * ss0.sqrt();
+        if total >= second.1 {
+            continue;
+        }
+        for (k, &alpha) in alphas.iter().enumerate().skip(1) {
             let span = k * dim..(k + 1) * dim;
             total += alpha * distance(&query[span.clone()], &node[span]);
             if total >= second.1 {
