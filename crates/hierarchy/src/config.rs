@@ -711,15 +711,15 @@ impl ArchitectureConfig {
             decision_interval: 1,
             vote_window: 15,
             layers: vec![
-                LayerConfig::new("pose1", &["pose"], gwr(400, 0.6)).epochs(2),
-                LayerConfig::new("motion1", &["motion"], gwr(400, 0.85)).epochs(2),
-                LayerConfig::new("pose2", &["pose1"], gwr(600, 0.4))
+                LayerConfig::new("pose1", &["pose"], gwr(400, 0.7)).epochs(2),
+                LayerConfig::new("motion1", &["motion"], gwr(400, 0.8)).epochs(2),
+                LayerConfig::new("pose2", &["pose1"], gwr(600, 0.55))
                     .window(3)
                     .epochs(2),
-                LayerConfig::new("motion2", &["motion1"], gwr(600, 0.7))
+                LayerConfig::new("motion2", &["motion1"], gwr(600, 0.6))
                     .window(3)
                     .epochs(2),
-                LayerConfig::new("sts", &["pose2", "motion2"], gwr(1000, 0.1))
+                LayerConfig::new("sts", &["pose2", "motion2"], gwr(1000, 0.35))
                     .window(3)
                     .epochs(2),
             ],

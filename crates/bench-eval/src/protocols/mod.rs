@@ -11,7 +11,9 @@ use std::time::Instant;
 use anyhow::{Context as _, Result};
 use serde::{Deserialize, Serialize};
 
+pub mod assessment;
 pub mod iris;
+pub mod recognition;
 
 /// Where a protocol runs: data, output, size, seed.
 #[derive(Debug, Clone)]
@@ -90,11 +92,48 @@ pub struct Protocol {
 
 /// Every protocol, in the order `run-all` runs them.
 pub fn registry() -> Vec<Protocol> {
-    vec![Protocol {
-        id: "iris-gng-vs-gwr",
-        title: iris::TITLE,
-        run: iris::run,
-    }]
+    vec![
+        Protocol {
+            id: "iris-gng-vs-gwr",
+            title: iris::TITLE,
+            run: iris::run,
+        },
+        Protocol {
+            id: "cad60-new-person",
+            title: recognition::CAD60_TITLE,
+            run: recognition::run_cad60,
+        },
+        Protocol {
+            id: "cad60-new-person-b",
+            title: recognition::CAD60_B_TITLE,
+            run: recognition::run_cad60_b,
+        },
+        Protocol {
+            id: "cad60-gwr-vs-gng",
+            title: recognition::GWR_GNG_TITLE,
+            run: recognition::run_gwr_vs_gng,
+        },
+        Protocol {
+            id: "ui-prmd-recognition",
+            title: recognition::UI_PRMD_TITLE,
+            run: recognition::run_ui_prmd,
+        },
+        Protocol {
+            id: "msr-action3d",
+            title: recognition::MSR_TITLE,
+            run: recognition::run_msr,
+        },
+        Protocol {
+            id: "utkinect",
+            title: recognition::UTK_TITLE,
+            run: recognition::run_utkinect,
+        },
+        Protocol {
+            id: assessment::ID,
+            title: assessment::TITLE,
+            run: assessment::run,
+        },
+    ]
 }
 
 /// Finds a protocol by id.
