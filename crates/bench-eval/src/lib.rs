@@ -7,6 +7,7 @@
 pub mod commands;
 pub mod csv;
 pub mod datasets;
+pub mod metrics;
 pub mod plot;
 pub mod protocols;
 pub mod render;
