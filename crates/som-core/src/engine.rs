@@ -157,13 +157,10 @@ impl Engine {
     /// BMU and second on the query (x followed by the context), in the network's distance.
     fn two_nearest(&self, query: &[f64]) -> ((usize, f64), (usize, f64)) {
         if self.depth == 0 {
-            let ((b, db), (s, ds)) =
-                kernel::dispatch(|| kernel::two_nearest(&self.nodes, self.dim, query));
+            let ((b, db), (s, ds)) = kernel::scan(&self.nodes, self.dim, query, None);
             ((b, db.sqrt()), (s, ds.sqrt()))
         } else {
-            kernel::dispatch(|| {
-                kernel::two_nearest_context(&self.nodes, self.dim, &self.alphas, query)
-            })
+            kernel::scan(&self.nodes, self.dim, query, Some(&self.alphas))
         }
     }
 

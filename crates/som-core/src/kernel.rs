@@ -1,14 +1,46 @@
 //! The distance kernels of the BMU scan. Fixed accumulation order, so results never depend on threads.
 //!
-//! The scans are `#[inline(always)]` so that [`dispatch`] can compile them for the widest vector unit the
+//! The scans are `#[inline(always)]` so that [`scan`] can compile them for the widest vector unit the
 //! processor has (pulp's runtime detection, safe code). The arithmetic is the same on every path: Rust
 //! never fuses or reorders floating-point operations, and the eight accumulators fix the summation
 //! order, so wider vectors only pack more of the same operations into one instruction.
 
-/// Runs `f` compiled for the best instruction set found at run time (AVX2 and FMA where present).
-#[inline(always)]
-pub(crate) fn dispatch<R>(f: impl FnOnce() -> R) -> R {
-    pulp::Arch::new().dispatch(f)
+/// The two-nearest scan of [`two_nearest`] (no `alphas`) or [`two_nearest_context`], run through pulp so
+/// that its body is compiled inside a function with the detected target features (AVX2 and FMA where
+/// present). A plain closure would not do: it is compiled on its own, for the baseline instruction set.
+pub(crate) struct Scan<'a> {
+    pub nodes: &'a [f64],
+    pub dim: usize,
+    pub query: &'a [f64],
+    pub alphas: Option<&'a [f64]>,
+}
+
+impl pulp::WithSimd for Scan<'_> {
+    type Output = ((usize, f64), (usize, f64));
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
+        match self.alphas {
+            None => two_nearest(self.nodes, self.dim, self.query),
+            Some(alphas) => two_nearest_context(self.nodes, self.dim, alphas, self.query),
+        }
+    }
+}
+
+/// Runs the scan for the best instruction set found at run time.
+#[inline]
+pub(crate) fn scan(
+    nodes: &[f64],
+    dim: usize,
+    query: &[f64],
+    alphas: Option<&[f64]>,
+) -> ((usize, f64), (usize, f64)) {
+    pulp::Arch::new().dispatch(Scan {
+        nodes,
+        dim,
+        query,
+        alphas,
+    })
 }
 
 /// Squared Euclidean distance with eight independent accumulators (vectorises well, fixed order).

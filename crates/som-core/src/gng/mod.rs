@@ -96,8 +96,7 @@ impl Gng {
     }
 
     pub(crate) fn step(&mut self, x: &[f64], label: Option<u32>) -> Step {
-        let ((s1, d1), (s2, _)) =
-            kernel::dispatch(|| kernel::two_nearest(&self.nodes, self.dim, x));
+        let ((s1, d1), (s2, _)) = kernel::scan(&self.nodes, self.dim, x, None);
         let dist = d1.sqrt();
         if let Some(l) = label {
             self.labels.count(s1, l, self.params.label_decay);
@@ -239,7 +238,7 @@ impl Gng {
 
     pub(crate) fn infer(&self, x: &[f64]) -> Result<Bmu, DataError> {
         check_row(0, x, self.dim)?;
-        let ((b, d), _) = kernel::dispatch(|| kernel::two_nearest(&self.nodes, self.dim, x));
+        let ((b, d), _) = kernel::scan(&self.nodes, self.dim, x, None);
         let d = d.sqrt();
         Ok(Bmu {
             node: b,
