@@ -98,6 +98,7 @@
 #![warn(missing_docs)]
 
 pub mod config;
+pub mod deep;
 pub mod error;
 pub mod labels;
 pub mod model;
