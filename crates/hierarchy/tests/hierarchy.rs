@@ -18,8 +18,11 @@ const ACTIONS: [Action; 5] = [
     Action::PickUp,
 ];
 
-/// (subject, label, poses) of synthetic sequences: 4 subjects, 2 repetitions of 5 actions.
-fn synthetic() -> (Vec<String>, Vec<(usize, u32, Array2<f64>)>) {
+/// (subject, label, poses) of one synthetic sequence.
+type Labelled = (usize, u32, Array2<f64>);
+
+/// Synthetic sequences: 4 subjects, 2 repetitions of 5 actions.
+fn synthetic() -> (Vec<String>, Vec<Labelled>) {
     let config = SynthConfig {
         subjects: 4,
         repetitions: 2,
