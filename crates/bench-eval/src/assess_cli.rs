@@ -1,0 +1,600 @@
+//! `bench-eval assess` (per-frame feedback from a saved assessment model, from a skeleton CSV file or live
+//! from standard input) and `bench-eval assess-train` (train an assessment model on UI-PRMD or on synthetic
+//! squats).
+//!
+//! # Skeleton CSV
+//! A header `sequence,subject,label,frame,` followed by `<joint>.x,<joint>.y,<joint>.z` for every joint of one
+//! layout (any order; the layout is recognised from the joint names, e.g. UI-PRMD's `waist.x`), then one row
+//! a frame. A new `sequence` value starts a new repetition (the stream's context is reset). Positions are in
+//! the model's unit (cm for UI-PRMD models).
+//!
+//! With `--input -` every frame gives one JSON line on standard output as soon as its row arrives (the line
+//! is flushed), so a camera pipeline can drive it live; a malformed row gives a JSON line with an `error`
+//! field and the stream goes on. With a file, a readable line per frame (or JSON with `--json`) and a
+//! verdict per repetition.
+
+use std::io::{BufRead, Write};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{anyhow, bail, Context as _, Result};
+use assess::{AssessmentModel, Assessor, FrameFeedback, JOINTS};
+use clap::Args;
+use features::{Layout, SkeletonSequence};
+use ndarray::Array2;
+use serde::Serialize;
+use serde_json::json;
+
+use crate::protocols::assessment::{load_ui_prmd, protocol_params, synthetic_data, AssessmentData};
+
+/// `bench-eval assess`.
+#[derive(Debug, Clone, Args)]
+pub struct AssessCmd {
+    /// The model file (from `assess-train`).
+    #[arg(long)]
+    pub model: PathBuf,
+    /// A skeleton CSV file, or `-` to read rows from standard input as they arrive (JSON lines out).
+    #[arg(long)]
+    pub input: String,
+    /// JSON lines also for a file.
+    #[arg(long)]
+    pub json: bool,
+    /// Use the chapter's fixed f_T instead of the calibrated threshold.
+    #[arg(long)]
+    pub fixed_threshold: bool,
+    /// Include the predicted continuation (this many steps, hip-relative joint positions) in the JSON.
+    #[arg(long, default_value_t = 0)]
+    pub predict: usize,
+}
+
+/// `bench-eval assess-train`.
+#[derive(Debug, Clone, Args)]
+pub struct AssessTrainCmd {
+    /// `ui-prmd` (needs SOM_DATASETS or --datasets) or `synthetic` (squats and shoulder abductions).
+    #[arg(long, default_value = "ui-prmd")]
+    pub dataset: String,
+    /// Movement number (UI-PRMD 1-10, 1 = deep squat; synthetic 1 = squat, 2 = shoulder abduction).
+    #[arg(long, default_value_t = 1)]
+    pub movement: u32,
+    /// Train on this person only (a single-subject model); without it, on every person (multi-subject).
+    #[arg(long)]
+    pub subject: Option<u32>,
+    /// Leave this person out of training (e.g. to test a multi-subject model on them).
+    #[arg(long)]
+    pub exclude_subject: Option<u32>,
+    /// Hold out the last N correct repetitions of each trained person (not trained on).
+    #[arg(long, default_value_t = 1)]
+    pub holdout: usize,
+    /// Where to save the model.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Write the held-out correct repetitions and the incorrect ones of the trained people (of --subject, or
+    /// of --exclude-subject) to this skeleton CSV, to try `assess` on.
+    #[arg(long)]
+    pub export_csv: Option<PathBuf>,
+    /// The dataset root (default: $SOM_DATASETS).
+    #[arg(long)]
+    pub datasets: Option<PathBuf>,
+    /// Seed of the networks' initialisation.
+    #[arg(long, default_value_t = 7)]
+    pub seed: u64,
+}
+
+/// What `assess-train` did.
+#[derive(Debug, Clone, Serialize)]
+pub struct TrainSummary {
+    /// The model file.
+    pub model: String,
+    /// The data.
+    pub data: String,
+    /// Repetitions trained on.
+    pub repetitions: usize,
+    /// Node counts of G^P, G^M, G^I and the baseline.
+    pub nodes: [usize; 4],
+    /// The calibrated thresholds (f_Omega, f_b) and the fixed one.
+    pub thresholds: serde_json::Value,
+    /// Seconds of training.
+    pub seconds: f64,
+    /// The exported CSV, if any, and its sequences.
+    pub exported: Option<(String, Vec<String>)>,
+}
+
+fn load(cmd: &AssessTrainCmd) -> Result<AssessmentData> {
+    match cmd.dataset.as_str() {
+        "ui-prmd" => {
+            let root = cmd
+                .datasets
+                .clone()
+                .or_else(crate::datasets::dataset_root)
+                .ok_or_else(|| anyhow!("UI-PRMD: set SOM_DATASETS or pass --datasets"))?;
+            load_ui_prmd(&root.join("ui-prmd"))
+        }
+        "synthetic" => synthetic_data(cmd.seed, 5),
+        other => bail!("--dataset: expected ui-prmd or synthetic, got '{other}'"),
+    }
+}
+
+/// Trains and saves a model; returns what it did.
+pub fn run_assess_train(cmd: &AssessTrainCmd) -> Result<TrainSummary> {
+    let data = load(cmd)?;
+    let mut train = Vec::new();
+    let mut groups = Vec::new();
+    let mut export = Vec::new();
+    let mut people: Vec<u32> = data
+        .repetitions
+        .iter()
+        .filter(|r| r.movement == cmd.movement)
+        .map(|r| r.subject)
+        .collect();
+    people.sort_unstable();
+    people.dedup();
+    if people.is_empty() {
+        bail!(
+            "movement {} has no repetitions in {}",
+            cmd.movement,
+            data.source
+        );
+    }
+    for &person in &people {
+        let wanted = cmd.subject.is_none_or(|s| s == person) && cmd.exclude_subject != Some(person);
+        let mut correct: Vec<_> = data
+            .repetitions
+            .iter()
+            .filter(|r| r.movement == cmd.movement && r.subject == person && r.correct)
+            .collect();
+        correct.sort_by_key(|r| r.repetition);
+        let export_person = cmd.exclude_subject == Some(person) || cmd.subject == Some(person);
+        if wanted {
+            let keep = correct.len().saturating_sub(cmd.holdout);
+            for r in &correct[..keep] {
+                train.push(r.skeleton.clone());
+                groups.push(person);
+            }
+            if export_person {
+                export.extend(correct[keep..].iter().copied());
+            }
+        } else if export_person {
+            export.extend(correct.iter().copied());
+        }
+        if export_person {
+            export.extend(
+                data.repetitions
+                    .iter()
+                    .filter(|r| r.movement == cmd.movement && r.subject == person && !r.correct),
+            );
+        }
+    }
+    if train.is_empty() {
+        bail!("no correct repetitions to train on for these options");
+    }
+    let params = protocol_params(cmd.seed, false);
+    let start = Instant::now();
+    let model = AssessmentModel::fit_grouped(&params, &train, &groups, &data.unit)?;
+    let seconds = start.elapsed().as_secs_f64();
+    let bytes = model.to_bytes()?;
+    std::fs::write(&cmd.out, bytes).with_context(|| format!("writing {}", cmd.out.display()))?;
+    let exported = match &cmd.export_csv {
+        None => None,
+        Some(path) => {
+            let mut file = std::io::BufWriter::new(
+                std::fs::File::create(path)
+                    .with_context(|| format!("creating {}", path.display()))?,
+            );
+            let mut ids = Vec::new();
+            for (i, r) in export.iter().enumerate() {
+                let id = format!(
+                    "m{:02}_s{:02}_e{:02}{}",
+                    r.movement,
+                    r.subject,
+                    r.repetition,
+                    if r.correct { "" } else { "_inc" }
+                );
+                let label = data
+                    .movements
+                    .get(r.movement as usize - 1)
+                    .cloned()
+                    .unwrap_or_default();
+                write_skeleton_csv(&mut file, i == 0, &id, r.subject, &label, &r.skeleton)?;
+                ids.push(id);
+            }
+            file.flush()?;
+            Some((path.display().to_string(), ids))
+        }
+    };
+    let t = model.thresholds();
+    Ok(TrainSummary {
+        model: cmd.out.display().to_string(),
+        data: format!("{}, movement {}", data.source, cmd.movement),
+        repetitions: train.len(),
+        nodes: model.node_counts(),
+        thresholds: json!({"calibrated": t.calibrated, "calibrated_baseline": t.calibrated_baseline,
+            "fixed": t.fixed.threshold, "window": t.fixed.window}),
+        seconds,
+        exported,
+    })
+}
+
+/// Writes a repetition as skeleton CSV rows (with the header first when `header`).
+pub fn write_skeleton_csv<W: Write>(
+    w: &mut W,
+    header: bool,
+    sequence: &str,
+    subject: u32,
+    label: &str,
+    skeleton: &SkeletonSequence,
+) -> Result<()> {
+    let names = skeleton.layout().names();
+    if header {
+        let mut line = String::from("sequence,subject,label,frame");
+        for n in names {
+            line.push_str(&format!(",{n}.x,{n}.y,{n}.z"));
+        }
+        writeln!(w, "{line}")?;
+    }
+    for t in 0..skeleton.frames() {
+        let mut line = format!("{sequence},{subject},{label},{t}");
+        for j in 0..names.len() {
+            for c in 0..3 {
+                line.push_str(&format!(",{}", skeleton.positions()[[t, j, c]]));
+            }
+        }
+        writeln!(w, "{line}")?;
+    }
+    Ok(())
+}
+
+/// The columns of a skeleton CSV header: the layout and, for each joint and coordinate, its column.
+#[derive(Debug, Clone)]
+pub struct CsvHeader {
+    /// The layout the joint names belong to.
+    pub layout: Layout,
+    /// `columns[3 * joint + c]` is the column of coordinate c of the joint.
+    pub columns: Vec<usize>,
+    /// Number of columns.
+    pub width: usize,
+}
+
+/// Parses a skeleton CSV header line.
+pub fn parse_header(line: &str) -> Result<CsvHeader> {
+    let fields: Vec<&str> = line.trim().split(',').map(str::trim).collect();
+    let lead = ["sequence", "subject", "label", "frame"];
+    if fields.len() < 4 || fields[..4] != lead {
+        bail!(
+            "header must start with sequence,subject,label,frame; got '{}'",
+            line.trim()
+        );
+    }
+    let joint_columns = fields.len() - 4;
+    for layout in Layout::ALL {
+        if layout.joint_count() * 3 != joint_columns {
+            continue;
+        }
+        let mut columns = Vec::with_capacity(joint_columns);
+        let mut ok = true;
+        'joints: for name in layout.names() {
+            for axis in ["x", "y", "z"] {
+                let key = format!("{name}.{axis}");
+                match fields.iter().position(|f| *f == key) {
+                    Some(c) => columns.push(c),
+                    None => {
+                        ok = false;
+                        break 'joints;
+                    }
+                }
+            }
+        }
+        if ok {
+            return Ok(CsvHeader {
+                layout,
+                columns,
+                width: fields.len(),
+            });
+        }
+    }
+    bail!(
+        "the {} joint columns of the header do not name the joints of any known layout ({})",
+        joint_columns,
+        Layout::ALL.map(|l| l.name()).join(", ")
+    )
+}
+
+/// One parsed row: sequence id and the frame `(joints, 3)`.
+pub fn parse_row(header: &CsvHeader, line: &str) -> Result<(String, Array2<f64>)> {
+    let fields: Vec<&str> = line.trim().split(',').map(str::trim).collect();
+    if fields.len() != header.width {
+        bail!("expected {} fields, got {}", header.width, fields.len());
+    }
+    let joints = header.layout.joint_count();
+    let mut frame = Array2::zeros((joints, 3));
+    for j in 0..joints {
+        for c in 0..3 {
+            let col = header.columns[3 * j + c];
+            let v: f64 = fields[col]
+                .parse()
+                .map_err(|_| anyhow!("column {}: '{}' is not a number", col + 1, fields[col]))?;
+            if !v.is_finite() {
+                bail!("column {}: {v} is not finite", col + 1);
+            }
+            frame[[j, c]] = v;
+        }
+    }
+    Ok((fields[0].to_string(), frame))
+}
+
+#[derive(Serialize)]
+struct JointLine<'a> {
+    joint: &'a str,
+    error: f64,
+    correction: [f64; 3],
+}
+
+fn frame_json(
+    sequence: &str,
+    f: &FrameFeedback,
+    threshold: f64,
+    unit: &str,
+    latency_us: f64,
+    continuation: Option<Vec<Vec<[f64; 3]>>>,
+) -> serde_json::Value {
+    let off: Vec<JointLine<'_>> = f
+        .joints
+        .iter()
+        .filter(|j| j.off)
+        .map(|j| JointLine {
+            joint: &j.joint,
+            error: j.error,
+            correction: j.correction,
+        })
+        .collect();
+    let worst = f
+        .joints
+        .iter()
+        .max_by(|a, b| a.feedback.total_cmp(&b.feedback))
+        .map(|j| json!({"joint": j.joint, "error": j.error, "correction": j.correction}));
+    let mut v = json!({
+        "sequence": sequence,
+        "frame": f.frame,
+        "feedback": f.feedback,
+        "feedback_baseline": f.feedback_baseline,
+        "threshold": threshold,
+        "exceeds": f.exceeds,
+        "run": f.run,
+        "mistake": f.mistake,
+        "off_joints": off,
+        "worst_joint": worst,
+        "unit": unit,
+        "latency_us": latency_us,
+    });
+    if let Some(c) = continuation {
+        v["continuation"] = json!(c);
+    }
+    v
+}
+
+fn text_line(sequence: &str, f: &FrameFeedback, threshold: f64, unit: &str) -> String {
+    let Some(value) = f.feedback else {
+        return format!("{sequence} frame {:>3}: warming up", f.frame);
+    };
+    let mut s = format!(
+        "{sequence} frame {:>3}: f {:.3} (threshold {:.3}){}",
+        f.frame,
+        value,
+        threshold,
+        if f.mistake {
+            "  MISTAKE"
+        } else if f.exceeds {
+            "  above"
+        } else {
+            ""
+        }
+    );
+    let mut off: Vec<_> = f.joints.iter().filter(|j| j.off).collect();
+    off.sort_by(|a, b| b.error.total_cmp(&a.error));
+    for j in off.iter().take(3) {
+        s.push_str(&format!(
+            "; {} off by {:.1} {unit}, move ({:+.1}, {:+.1}, {:+.1})",
+            j.joint, j.error, j.correction[0], j.correction[1], j.correction[2]
+        ));
+    }
+    s
+}
+
+/// Per-frame latency statistics, microseconds.
+#[derive(Debug, Clone, Serialize)]
+pub struct Latency {
+    /// Frames measured.
+    pub frames: usize,
+    /// Mean.
+    pub mean_us: f64,
+    /// Median.
+    pub median_us: f64,
+    /// 99th percentile.
+    pub p99_us: f64,
+    /// Largest.
+    pub max_us: f64,
+}
+
+fn latency(samples: &[f64]) -> Latency {
+    let p = |q: f64| assess::percentile(samples, q).unwrap_or(f64::NAN);
+    Latency {
+        frames: samples.len(),
+        mean_us: if samples.is_empty() {
+            f64::NAN
+        } else {
+            samples.iter().sum::<f64>() / samples.len() as f64
+        },
+        median_us: p(50.0),
+        p99_us: p(99.0),
+        max_us: samples.iter().copied().fold(f64::NAN, f64::max),
+    }
+}
+
+/// Reads a model file.
+pub fn load_model(path: &Path) -> Result<AssessmentModel> {
+    let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+    AssessmentModel::from_bytes(&bytes).with_context(|| format!("loading {}", path.display()))
+}
+
+/// Runs `assess`, writing to `out`; returns the per-frame latency (parse + assess + output of a frame).
+pub fn run_assess<R: BufRead, W: Write>(cmd: &AssessCmd, input: R, out: &mut W) -> Result<Latency> {
+    let mut model = load_model(&cmd.model)?;
+    if cmd.fixed_threshold {
+        let mut t = model.thresholds().clone();
+        t.calibrated = None;
+        t.calibrated_baseline = None;
+        t.joints = None;
+        model.set_thresholds(t);
+    }
+    let live = cmd.input == "-";
+    let json_out = live || cmd.json;
+    let threshold = model.thresholds().threshold();
+    let unit = model.unit().to_string();
+    let mut header: Option<CsvHeader> = None;
+    let mut assessor: Option<Assessor<'_>> = None;
+    let mut current = String::new();
+    let mut flagged_frames = 0usize;
+    let mut samples = Vec::new();
+    let finish = |out: &mut W, seq: &str, flagged: usize| -> Result<()> {
+        if !json_out && !seq.is_empty() {
+            writeln!(
+                out,
+                "{seq}: {}",
+                if flagged > 0 {
+                    format!("mistake detected ({flagged} frames)")
+                } else {
+                    "no mistake detected".to_string()
+                }
+            )?;
+        }
+        Ok(())
+    };
+    for (index, line) in input.lines().enumerate() {
+        let line_number = index + 1;
+        let line = line.with_context(|| format!("{}: reading line {line_number}", cmd.input))?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let start = Instant::now();
+        let Some(h) = &header else {
+            header = Some(
+                parse_header(&line)
+                    .with_context(|| format!("{}: line {line_number}", cmd.input))?,
+            );
+            continue;
+        };
+        let (sequence, frame) = match parse_row(h, &line) {
+            Ok(row) => row,
+            Err(e) if live => {
+                writeln!(
+                    out,
+                    "{}",
+                    json!({"line": line_number, "error": e.to_string()})
+                )?;
+                out.flush()?;
+                continue;
+            }
+            Err(e) => return Err(e.context(format!("{}: line {line_number}", cmd.input))),
+        };
+        if sequence != current || assessor.is_none() {
+            finish(out, &current, flagged_frames)?;
+            current = sequence.clone();
+            flagged_frames = 0;
+            assessor = Some(model.assessor());
+        }
+        let Some(a) = assessor.as_mut() else { continue };
+        let feedback = match a.push_frame(frame.view(), h.layout) {
+            Ok(f) => f,
+            Err(e) if live => {
+                writeln!(
+                    out,
+                    "{}",
+                    json!({"line": line_number, "error": e.to_string()})
+                )?;
+                out.flush()?;
+                continue;
+            }
+            Err(e) => return Err(anyhow!(e).context(format!("{}: line {line_number}", cmd.input))),
+        };
+        flagged_frames += feedback.mistake as usize;
+        let continuation = if cmd.predict > 0 {
+            let c = a.continuation(cmd.predict)?;
+            Some(
+                (0..c.shape()[0])
+                    .map(|s| {
+                        (0..JOINTS)
+                            .map(|j| [c[[s, j, 0]], c[[s, j, 1]], c[[s, j, 2]]])
+                            .collect()
+                    })
+                    .collect(),
+            )
+        } else {
+            None
+        };
+        let text = if json_out {
+            let us = start.elapsed().as_secs_f64() * 1e6;
+            frame_json(&sequence, &feedback, threshold, &unit, us, continuation).to_string()
+        } else {
+            text_line(&sequence, &feedback, threshold, &unit)
+        };
+        writeln!(out, "{text}")?;
+        out.flush()?;
+        samples.push(start.elapsed().as_secs_f64() * 1e6);
+    }
+    finish(out, &current, flagged_frames)?;
+    if header.is_none() {
+        bail!("{}: no header line", cmd.input);
+    }
+    Ok(latency(&samples))
+}
+
+/// `assess` as the binary runs it: file or standard input to standard output, latency summary on stderr.
+pub fn run_assess_stdio(cmd: &AssessCmd) -> Result<()> {
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    let latency = if cmd.input == "-" {
+        let stdin = std::io::stdin();
+        run_assess(cmd, stdin.lock(), &mut out)?
+    } else {
+        let file =
+            std::fs::File::open(&cmd.input).with_context(|| format!("opening {}", cmd.input))?;
+        run_assess(cmd, std::io::BufReader::new(file), &mut out)?
+    };
+    eprintln!(
+        "latency per frame (parse, assess, write): mean {:.1} us, median {:.1} us, p99 {:.1} us, max {:.1} us over {} frames",
+        latency.mean_us, latency.median_us, latency.p99_us, latency.max_us, latency.frames
+    );
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn header_recognises_layouts_in_any_order_and_rejects_others() {
+        let mut names: Vec<String> = Vec::new();
+        for n in Layout::UiPrmd.names() {
+            for a in ["z", "x", "y"] {
+                names.push(format!("{n}.{a}"));
+            }
+        }
+        let line = format!("sequence,subject,label,frame,{}", names.join(","));
+        let h = parse_header(&line).unwrap();
+        assert_eq!(h.layout, Layout::UiPrmd);
+        assert_eq!(
+            h.columns[0], 5,
+            "waist.x is the second of its three columns"
+        );
+        assert!(parse_header("a,b,c").is_err());
+        assert!(parse_header("sequence,subject,label,frame,foo.x,foo.y,foo.z").is_err());
+        let mut row = vec!["s1".to_string(), "1".into(), "squat".into(), "0".into()];
+        row.extend((0..66).map(|i| i.to_string()));
+        let (seq, frame) = parse_row(&h, &row.join(",")).unwrap();
+        assert_eq!(seq, "s1");
+        assert_eq!(frame[[0, 0]], 1.0);
+        assert_eq!(frame[[0, 2]], 0.0);
+        row[10] = "nan".into();
+        assert!(parse_row(&h, &row.join(",")).is_err());
+        assert!(parse_row(&h, "s1,1,squat").is_err());
+    }
+}
