@@ -12,6 +12,8 @@ use anyhow::{Context as _, Result};
 use serde::{Deserialize, Serialize};
 
 pub mod assessment;
+pub mod continual;
+pub mod deep;
 pub mod iris;
 pub mod recognition;
 
@@ -132,6 +134,26 @@ pub fn registry() -> Vec<Protocol> {
             id: assessment::ID,
             title: assessment::TITLE,
             run: assessment::run,
+        },
+        Protocol {
+            id: "deep-silhouettes",
+            title: deep::SILHOUETTES_TITLE,
+            run: deep::run_silhouettes,
+        },
+        Protocol {
+            id: "weizmann-loso",
+            title: deep::WEIZMANN_TITLE,
+            run: deep::run_weizmann,
+        },
+        Protocol {
+            id: "kth",
+            title: deep::KTH_TITLE,
+            run: deep::run_kth,
+        },
+        Protocol {
+            id: "continual",
+            title: continual::TITLE,
+            run: continual::run,
         },
     ]
 }

@@ -361,6 +361,14 @@ impl DeepModel {
         }))
     }
 
+    /// The STS inputs of a sequence (at least 2 frames), one row per frame from frame 1 on: the pooled
+    /// maps of both pathways as the current patch layers give them. For classifiers compared on the same
+    /// features.
+    pub fn features(&self, frames: ArrayView3<'_, f64>) -> DeepResult<Array2<f64>> {
+        self.check_frames(frames)?;
+        self.sts_inputs(frames)
+    }
+
     /// Batch training, layer by layer: each patch layer of each pathway is trained (its epochs over patches
     /// drawn from every training frame, shuffled) before the next sees its pooled maps; then the STS layer
     /// is trained for its epochs over every sequence (shuffled, context reset at each sequence start),
