@@ -105,9 +105,11 @@ pub enum CsvError {
     },
 }
 
-fn split(line: &str) -> Vec<&str> {
-    let line = line.trim_end_matches(['\r', '\n']);
-    let line = line.strip_suffix(',').unwrap_or(line);
+/// Splits a line into trimmed fields. `trailing_comma`: the file ends every line with a comma (as CAD-60
+/// and Kinect exports do), which then closes the line rather than opening an empty last field.
+fn split(line: &str, trailing_comma: bool) -> Vec<&str> {
+    let line = line.trim_end_matches(['\r', '\n']).trim_end();
+    let line = if trailing_comma { line.strip_suffix(',').unwrap_or(line) } else { line };
     line.split(',').map(str::trim).collect()
 }
 
@@ -131,7 +133,8 @@ pub fn parse_table(file: &str, text: &str, label: Option<LabelColumn>) -> Result
     let Some(&(_, first)) = lines.peek() else {
         return Err(CsvError::Empty { file: file.into() });
     };
-    let first_fields = split(first);
+    let trailing_comma = first.trim_end().ends_with(',');
+    let first_fields = split(first, trailing_comma);
     let width = first_fields.len();
     let label_index = match label {
         None => None,
@@ -167,7 +170,7 @@ pub fn parse_table(file: &str, text: &str, label: Option<LabelColumn>) -> Result
     let mut labels = label_index.map(|_| Vec::new());
     let mut rows = 0;
     for (index, line) in lines {
-        let fields = split(line);
+        let fields = split(line, trailing_comma);
         if fields.len() != width {
             return Err(CsvError::Ragged {
                 file: file.into(),
