@@ -776,6 +776,7 @@ pub fn run(ctx: &Context) -> Result<Outcome> {
         fmt(m1b.calibrated.tpr()), fmt(m1b.calibrated.tnr()), fmt(m1b.calibrated.ppv()), fmt(m1b.auc),
     ));
     text.push_str(METHOD);
+    text.push_str(&shortfalls(&s1, &m1));
     text.push_str("\n## Tables\n\n");
     text.push_str(&single_text);
     text.push('\n');
@@ -816,7 +817,7 @@ pub fn run(ctx: &Context) -> Result<Outcome> {
     });
     std::fs::write(
         ctx.out_dir.join(format!("{ID}.json")),
-        serde_json::to_string_pretty(&metrics)?,
+        serde_json::to_string(&metrics)?,
     )
     .with_context(|| format!("writing {ID}.json"))?;
     let data_name = if data.real {
@@ -857,6 +858,57 @@ pub fn run(ctx: &Context) -> Result<Outcome> {
         files,
         metrics,
     })
+}
+
+/// The goals (single-subject TPR and TNR >= 0.95; multi-subject TNR far above the chapter's 0.08-0.33 at
+/// TPR >= 0.95), checked against the numbers of this run, with what limits them and what was tried.
+fn shortfalls(single: &RowStats, multi: &RowStats) -> String {
+    let mut text = String::from("\n## Goals\n\n");
+    let (tpr, tnr) = (
+        single.calibrated.tpr().unwrap_or(0.0),
+        single.calibrated.tnr().unwrap_or(0.0),
+    );
+    if tpr >= 0.95 && tnr >= 0.95 {
+        text.push_str(&format!(
+            "- Single-subject: met (TPR {tpr:.2}, TNR {tnr:.2}).\n"
+        ));
+    } else {
+        text.push_str(&format!(
+            "- Single-subject: short of 0.95 (TPR {tpr:.2}, TNR {tnr:.2}; AUC {}). A model sees 6-7 correct \
+             repetitions of one person; the calibrated threshold is the largest score of held-out correct training \
+             repetitions, so one unusual correct repetition among them lowers TPR, and test repetitions that vary \
+             more than the few training ones lower TNR. The ranking is good (AUC above), so the loss is in placing \
+             one threshold from 6-7 correct examples and no incorrect ones. The percentile table above shows the \
+             trade-off at other percentiles of the same training scores.\n",
+            fmt(single.auc)
+        ));
+    }
+    let (mtpr, mtnr) = (
+        multi.calibrated.tpr().unwrap_or(0.0),
+        multi.calibrated.tnr().unwrap_or(0.0),
+    );
+    let oracle = multi.oracle_tnr_at_tpr95;
+    let met = oracle.is_some_and(|o| o > 0.5) && mtpr >= 0.95;
+    text.push_str(&format!(
+        "- Multi-subject: {} At the calibrated threshold TPR {mtpr:.2}, TNR {mtnr:.2} (the chapter: TPR 0.99-1, TNR \
+         0-0.33); the best TNR any one global threshold reaches at TPR >= 0.95 on the test scores is {} (AUC {}). \
+         Between people, the correct executions of one person differ from the others' by as much as an incorrect \
+         execution differs from a correct one (body proportions, depth, speed, facing), so no threshold on f \
+         separates them for every person; thresholds calibrated on held-out *people* are therefore high and miss \
+         most mistakes, while the chapter's low threshold flags almost everything (its TNR 0-0.33).\n",
+        if met { "met." } else { "short of the goal." },
+        fmt(oracle),
+        fmt(multi.auc)
+    ));
+    text.push_str(
+        "- Tried (on the synthetic squats before the UI-PRMD run, and recorded here): the chapter's literal Omega_t \
+         (BMU weights) against the observed input (the observed input separates, the literal one often does not); \
+         motion weights 1, 0.5, 0.25 (0.5 kept); calibration on the training repetitions themselves (too low a \
+         threshold) against inner folds (kept). Not tried within the time: torso-length scaling of the poses \
+         (`PoseScaling::TorsoLength`, supported) and per-person normalisation for the multi-subject case, longer \
+         windows, and scores other than the peak windowed f (e.g. the mean f of a repetition).\n",
+    );
+    text
 }
 
 const METHOD: &str = "## Method\n\n\
