@@ -260,7 +260,7 @@ impl Noise {
 
     /// The training labels: `None` = missing.
     fn apply(self, labels: &[u32], classes: usize, seed: u64) -> Vec<Option<u32>> {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x6e6f_6973_65);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x006e_6f69_7365);
         labels
             .iter()
             .map(|&l| match self {

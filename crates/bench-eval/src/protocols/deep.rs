@@ -230,7 +230,7 @@ pub fn clip_sets(ctx: &Context) -> Result<Vec<ClipSet>> {
     if let Some(s) = cad60_clips(ctx, if ctx.quick { 2 } else { 9 })? {
         sets.push(s);
     }
-    if !(ctx.quick && !sets.is_empty()) {
+    if !ctx.quick || sets.is_empty() {
         if let Some(s) = ui_prmd_clips(ctx, if ctx.quick { 1 } else { 5 })? {
             sets.push(s);
         }

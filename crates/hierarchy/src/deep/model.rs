@@ -408,7 +408,7 @@ impl DeepModel {
                     let count = clip.frames.len_of(Axis(0)) - 1;
                     let sample = sample_patches(&maps, count, shapes[l].input, cfg, &mut rng);
                     rows += sample.nrows();
-                    training.extend(sample.into_iter());
+                    training.extend(sample);
                 }
                 let dim = cfg.patch_size * cfg.patch_size;
                 let data = Array2::from_shape_vec((rows, dim), training)

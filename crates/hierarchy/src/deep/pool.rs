@@ -41,11 +41,7 @@ pub fn all_patches(
     stride: usize,
 ) -> Array2<f64> {
     let (down, across) = grid(height, width, size, stride);
-    let count = if height * width == 0 {
-        0
-    } else {
-        maps.len() / (height * width)
-    };
+    let count = maps.len().checked_div(height * width).unwrap_or(0);
     let scale = 1.0 / size as f64;
     let mut out = Vec::with_capacity(count * down * across * size * size);
     for m in 0..count {
