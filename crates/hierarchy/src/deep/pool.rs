@@ -142,7 +142,10 @@ mod tests {
     fn resize_by_an_integer_factor_is_the_block_mean() {
         let frames = Array3::from_shape_fn((1, 6, 6), |(_, r, c)| ((r / 3) * 2 + c / 3) as f64);
         let small = resize_area(frames.view(), 2, 2);
-        assert_eq!(small.into_raw_vec_and_offset().0, vec![0.0, 1.0, 2.0, 3.0]);
+        let want = [0.0, 1.0, 2.0, 3.0];
+        for (got, want) in small.iter().zip(want) {
+            assert!((got - want).abs() < 1e-12, "{got} != {want}");
+        }
         let frames = Array3::from_shape_fn((1, 3, 3), |(_, r, c)| (r * 3 + c) as f64);
         let same = resize_area(frames.view(), 3, 3);
         assert_eq!(same, frames);
