@@ -4,6 +4,7 @@
 //! experiments and write `docs/results/`; `cargo xtask reproduce-paper` runs them all in release mode.
 #![warn(missing_docs)]
 
+pub mod assess_cli;
 pub mod baseline;
 pub mod commands;
 pub mod csv;

@@ -61,6 +61,10 @@ enum Command {
     RunAll(RunAllCmd),
     /// Draw one frame (PNG), a strip of frames (PNG) or a whole sequence (GIF, at most 60 frames) of a dataset.
     Render(bench_eval::render::RenderCmd),
+    /// Per-frame motion-assessment feedback for a skeleton CSV file, or live from `--input -` (JSON lines).
+    Assess(bench_eval::assess_cli::AssessCmd),
+    /// Train a motion-assessment model (UI-PRMD or synthetic) and save it.
+    AssessTrain(bench_eval::assess_cli::AssessTrainCmd),
 }
 
 #[derive(Args)]
@@ -426,6 +430,11 @@ fn run() -> Result<()> {
             }
         }
         Command::Render(cmd) => bench_eval::render::run_render(&cmd)?,
+        Command::Assess(cmd) => bench_eval::assess_cli::run_assess_stdio(&cmd)?,
+        Command::AssessTrain(cmd) => {
+            let summary = bench_eval::assess_cli::run_assess_train(&cmd)?;
+            println!("{}", serde_json::to_string_pretty(&summary)?);
+        }
         Command::RunAll(cmd) => {
             let ctx = context(&cmd.opts);
             match &ctx.datasets {
