@@ -7,14 +7,25 @@
 //!   chapter), or the body model of three centroids and two slopes (11 values; the chapter's KT data).
 //!   Joints with confidence 0 are held at their last good position (causal, as a live stream would).
 //!   Motion is computed inside the hierarchy. Inputs are min-max normalised on the training data.
-//! - Metrics (`crate::metrics`): per decision (every frame for A, every 10 frames for B, after each
-//!   sequence's warm-up), precision, recall and F1 per class and macro; the headline F is the harmonic
-//!   mean of macro precision and recall (the chapter's definition). Sequence-level accuracy (majority of a
-//!   sequence's decisions) is reported beside it.
-//! - Parameters: a small grid of architecture variants is scored by leave-one-training-person-out inside
-//!   the training persons only (mean macro F); the best is retrained on all training persons and tested
-//!   once on the test person(s), who are never used for the choice. The grid, the scores and the chosen
-//!   config (as a full architecture file) are in the results file.
+//! - Metrics (`crate::metrics`), at three levels, each labelled in the results files:
+//!   - per frame (per decision: every frame for A, every 10 frames for B, after each sequence's
+//!     warm-up): precision, recall and F1 per class and macro; the headline F is the harmonic mean of
+//!     macro precision and recall (the chapter's definition);
+//!   - per window: at every decision, the majority of the last [`WINDOW_FRAMES`] frames' decisions (3 s,
+//!     what a live stream reports), scored like the per-frame labels;
+//!   - per sequence: the majority of all of a sequence's decisions, one label per recording (CAD-60's
+//!     "new person" literature, after Sung et al., scores activities; with 15-16 test recordings one
+//!     recording is 6 points of accuracy).
+//!   The chapter does not say which level its 91.9 / 90.2 / 91 is on; the results files put it beside
+//!   all three.
+//! - Parameters: a grid of architecture variants ([`variant`]; `SOM_RECOG_GRID` replaces the default
+//!   grid and `SOM_RECOG_VALIDATE_ONLY` stops after the validation, for exploration) is scored by
+//!   leave-one-training-person-out inside the training persons only (mean macro F per frame); the best is
+//!   retrained on all training persons and tested once on the test person(s), who are never used for the
+//!   choice. The grid, the scores and the chosen config (as a full architecture file) are in the results
+//!   file. A candidate may add left-right mirrored copies of the training sequences ([`mirrored`]).
+//! - Folds and candidates train in parallel on up to `SOM_RECOG_THREADS` threads (default 2); training is
+//!   deterministic, so this changes only the wall time.
 //! - Training cost: layers see every `subsample`-th frame of their input (CAD-60 is 80,770 frames at
 //!   15 fps; consecutive frames are nearly identical, so this loses little and keeps training in minutes);
 //!   inference and label counting use every frame.
@@ -213,11 +224,19 @@ pub fn cad60(ctx: &Context, encoding: Encoding) -> Result<Data> {
     })
 }
 
+/// Frames of the sliding-window majority reported beside the per-frame and per-sequence measures: 45
+/// frames, 3 s of CAD-60 at 15 fps (fixed in advance, not tuned). For a decision interval of n frames the
+/// window holds `WINDOW_FRAMES / n` decisions.
+pub const WINDOW_FRAMES: usize = 45;
+
 /// The result of training on some sequences and testing on others.
 #[derive(Debug, Clone)]
 pub struct Evaluation {
-    /// Per decision.
+    /// Per decision (architecture A: per frame).
     pub confusion: ConfusionMatrix,
+    /// Per decision, the majority of the last [`WINDOW_FRAMES`] frames' decisions (a live stream's
+    /// smoothed label; fewer at the start of a sequence).
+    pub window_confusion: ConfusionMatrix,
     /// Per sequence (majority of decisions).
     pub sequence_confusion: ConfusionMatrix,
     /// Seconds training.
@@ -226,6 +245,112 @@ pub struct Evaluation {
     pub train_frames: usize,
     /// Node counts per layer.
     pub nodes: Vec<(String, usize)>,
+}
+
+/// At every decision, the majority of the last `w` decisions (ties to the lowest id; None entries do not
+/// vote).
+pub fn sliding_majority(labels: &[Option<u32>], w: usize, classes: usize) -> Vec<Option<u32>> {
+    let w = w.max(1);
+    let mut votes = vec![0usize; classes];
+    let mut out = Vec::with_capacity(labels.len());
+    for (t, l) in labels.iter().enumerate() {
+        if let Some(v) = l.and_then(|l| votes.get_mut(l as usize)) {
+            *v += 1;
+        }
+        if t >= w {
+            if let Some(v) = labels[t - w].and_then(|l| votes.get_mut(l as usize)) {
+                *v -= 1;
+            }
+        }
+        let mut best: Option<(usize, usize)> = None;
+        for (c, &v) in votes.iter().enumerate() {
+            if v > 0 && best.is_none_or(|(_, b)| v > b) {
+                best = Some((c, v));
+            }
+        }
+        out.push(best.map(|(c, _)| c as u32));
+    }
+    out
+}
+
+/// The left-right mirror image of a 39-value hip-relative joint sequence: x negated (a reflection of the
+/// scene in the camera's y-z plane) and the left and right joints swapped, so a right-handed performance
+/// becomes a left-handed one (CAD-60 has one left-handed person). Other widths are returned unchanged.
+pub fn mirrored(poses: &Array2<f64>) -> Array2<f64> {
+    if poses.ncols() != 39 {
+        return poses.clone();
+    }
+    // COMMON13: head, neck, torso, l-shoulder, l-elbow, l-hand, r-shoulder, r-elbow, r-hand, l-hip, l-knee,
+    // r-hip, r-knee.
+    const SWAP: [usize; 13] = [0, 1, 2, 6, 7, 8, 3, 4, 5, 11, 12, 9, 10];
+    let mut out = Array2::zeros(poses.raw_dim());
+    for (t, row) in poses.outer_iter().enumerate() {
+        for (j, &src) in SWAP.iter().enumerate() {
+            out[[t, 3 * j]] = -row[3 * src];
+            out[[t, 3 * j + 1]] = row[3 * src + 1];
+            out[[t, 3 * j + 2]] = row[3 * src + 2];
+        }
+    }
+    out
+}
+
+/// A 39-value hip-relative joint sequence divided, frame by frame, by its torso length (the neck's
+/// distance from the hip centre, which is the origin): `features::encode::PoseScaling::TorsoLength`
+/// applied after the fact. Frames with a torso shorter than 1e-9 and other widths are left unchanged.
+pub fn torso_scaled(poses: &Array2<f64>) -> Array2<f64> {
+    let mut out = poses.clone();
+    if poses.ncols() != 39 {
+        return out;
+    }
+    for mut row in out.outer_iter_mut() {
+        let torso = (row[3] * row[3] + row[4] * row[4] + row[5] * row[5]).sqrt();
+        if torso > 1e-9 {
+            row.mapv_inplace(|v| v / torso);
+        }
+    }
+    out
+}
+
+/// [`evaluate`] with the candidate's pose scaling and training augmentation.
+pub fn evaluate_candidate(
+    candidate: &Candidate,
+    classes: &[String],
+    train: &[&Prepared],
+    test: &[&Prepared],
+) -> Result<Evaluation> {
+    if !candidate.mirror && !candidate.torso {
+        return evaluate(&candidate.config, classes, train, test);
+    }
+    let scale = |s: &Prepared| Prepared {
+        id: s.id.clone(),
+        subject: s.subject,
+        label: s.label,
+        poses: if candidate.torso {
+            torso_scaled(&s.poses)
+        } else {
+            s.poses.clone()
+        },
+    };
+    let mut tr: Vec<Prepared> = train.iter().map(|s| scale(s)).collect();
+    if candidate.mirror {
+        let copies: Vec<Prepared> = tr
+            .iter()
+            .map(|s| Prepared {
+                id: format!("{}-mirrored", s.id),
+                subject: s.subject,
+                label: s.label,
+                poses: mirrored(&s.poses),
+            })
+            .collect();
+        tr.extend(copies);
+    }
+    let te: Vec<Prepared> = test.iter().map(|s| scale(s)).collect();
+    evaluate(
+        &candidate.config,
+        classes,
+        &tr.iter().collect::<Vec<_>>(),
+        &te.iter().collect::<Vec<_>>(),
+    )
 }
 
 /// Trains `config` on `train` and tests on `test`.
@@ -243,16 +368,23 @@ pub fn evaluate(
     let (model, report) = Hierarchy::train(config, classes, &seqs, &mut |_| {})?;
     let train_seconds = started.elapsed().as_secs_f64();
     let mut confusion = ConfusionMatrix::new(classes);
+    let mut window_confusion = ConfusionMatrix::new(classes);
     let mut sequence_confusion = ConfusionMatrix::new(classes);
+    let w = (WINDOW_FRAMES / config.decision_interval.max(1)).max(1);
     for s in test {
         let p = model.predict_sequence(s.poses.view())?;
-        for d in &p.decisions {
-            confusion.add(s.label, d.label);
+        let labels: Vec<Option<u32>> = p.decisions.iter().map(|d| d.label).collect();
+        for &l in &labels {
+            confusion.add(s.label, l);
+        }
+        for l in sliding_majority(&labels, w, classes.len()) {
+            window_confusion.add(s.label, l);
         }
         sequence_confusion.add(s.label, p.label);
     }
     Ok(Evaluation {
         confusion,
+        window_confusion,
         sequence_confusion,
         train_seconds,
         train_frames: report.frames,
@@ -264,6 +396,43 @@ pub fn evaluate(
     })
 }
 
+/// Runs `f` over `jobs` on up to `SOM_RECOG_THREADS` threads (default: the available parallelism, at most
+/// 2); results in job order. Training is deterministic, so the thread count changes only the wall time.
+fn parallel_map<J: Sync, T: Send>(
+    jobs: &[J],
+    f: &(dyn Fn(&J) -> Result<T> + Sync),
+) -> Result<Vec<T>> {
+    let threads = std::env::var("SOM_RECOG_THREADS")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get().min(2)))
+        .clamp(1, jobs.len().max(1));
+    if threads == 1 {
+        return jobs.iter().map(f).collect();
+    }
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let results: Vec<std::sync::Mutex<Option<Result<T>>>> =
+        jobs.iter().map(|_| std::sync::Mutex::new(None)).collect();
+    std::thread::scope(|scope| {
+        for _ in 0..threads {
+            scope.spawn(|| loop {
+                let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                let Some(job) = jobs.get(i) else { break };
+                let r = f(job);
+                *results[i].lock().unwrap_or_else(|e| e.into_inner()) = Some(r);
+            });
+        }
+    });
+    results
+        .into_iter()
+        .map(|m| {
+            m.into_inner()
+                .unwrap_or_else(|e| e.into_inner())
+                .unwrap_or_else(|| Err(anyhow::anyhow!("job did not run")))
+        })
+        .collect()
+}
+
 fn subjects(seqs: &[&Prepared]) -> Vec<u32> {
     let mut s: Vec<u32> = seqs.iter().map(|p| p.subject).collect();
     s.sort();
@@ -272,36 +441,82 @@ fn subjects(seqs: &[&Prepared]) -> Vec<u32> {
 }
 
 /// A named architecture variant of a grid.
-pub type Candidate = (String, ArchitectureConfig);
+#[derive(Debug, Clone)]
+pub struct Candidate {
+    /// The spec it was built from (see [`variant`]).
+    pub name: String,
+    /// The architecture.
+    pub config: ArchitectureConfig,
+    /// Train also on left-right mirrored copies of the training sequences (see [`mirrored`]).
+    pub mirror: bool,
+    /// Divide every frame (training and test) by its torso length (see [`torso_scaled`]).
+    pub torso: bool,
+}
 
-/// Scores each candidate by leave-one-person-out over the training sequences (mean macro F); returns the
-/// index of the best (ties to the first) and the scores.
+/// Validation scores of one candidate: means over the leave-one-training-person-out folds.
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+pub struct Validation {
+    /// Macro F per decision (the selection criterion).
+    pub f_frame: f64,
+    /// Macro F of the sliding-window majority.
+    pub f_window: f64,
+    /// Sequence accuracy (majority of a sequence's decisions).
+    pub sequence_accuracy: f64,
+}
+
+/// Scores each candidate by leave-one-person-out over the training sequences (mean macro F per decision);
+/// returns the index of the best (ties to the first) and the scores.
 pub fn select(
     ctx: &Context,
     grid: &[Candidate],
     classes: &[String],
     train: &[&Prepared],
-) -> Result<(usize, Vec<f64>)> {
+) -> Result<(usize, Vec<Validation>)> {
     let persons = subjects(train);
+    let jobs: Vec<(usize, u32)> = (0..grid.len())
+        .flat_map(|c| persons.iter().map(move |&p| (c, p)))
+        .collect();
+    let folds = parallel_map(&jobs, &|&(c, p)| {
+        let inner_train: Vec<&Prepared> =
+            train.iter().copied().filter(|s| s.subject != p).collect();
+        let inner_test: Vec<&Prepared> = train.iter().copied().filter(|s| s.subject == p).collect();
+        let e = evaluate_candidate(&grid[c], classes, &inner_train, &inner_test)?;
+        ctx.say(format!(
+            "  {} without person {p}: F {:.3}",
+            grid[c].name,
+            e.confusion.metrics().f_score
+        ));
+        Ok(e)
+    })?;
+    let n = persons.len().max(1) as f64;
     let mut scores = Vec::new();
-    for (name, config) in grid {
-        let mut total = 0.0;
-        for &p in &persons {
-            let inner_train: Vec<&Prepared> =
-                train.iter().copied().filter(|s| s.subject != p).collect();
-            let inner_test: Vec<&Prepared> =
-                train.iter().copied().filter(|s| s.subject == p).collect();
-            let e = evaluate(config, classes, &inner_train, &inner_test)?;
-            total += e.confusion.metrics().f_score;
+    for (c, Candidate { name, .. }) in grid.iter().enumerate() {
+        let mut v = Validation {
+            f_frame: 0.0,
+            f_window: 0.0,
+            sequence_accuracy: 0.0,
+        };
+        for (_, e) in jobs.iter().zip(&folds).filter(|((jc, _), _)| *jc == c) {
+            v.f_frame += e.confusion.metrics().f_score / n;
+            v.f_window += e.window_confusion.metrics().f_score / n;
+            v.sequence_accuracy += e.sequence_confusion.metrics().accuracy / n;
         }
-        let score = total / persons.len().max(1) as f64;
-        ctx.say(format!("validation {name}: mean F {:.3}", score));
-        scores.push(score);
+        ctx.say(format!(
+            "validation {name}: mean F per frame {:.3}, per window {:.3}, sequence accuracy {:.3}",
+            v.f_frame, v.f_window, v.sequence_accuracy
+        ));
+        scores.push(v);
     }
-    let best = scores
-        .iter()
-        .enumerate()
-        .fold(0, |b, (i, &s)| if s > scores[b] { i } else { b });
+    let best = scores.iter().enumerate().fold(
+        0,
+        |b, (i, s)| {
+            if s.f_frame > scores[b].f_frame {
+                i
+            } else {
+                b
+            }
+        },
+    );
     Ok((best, scores))
 }
 
@@ -338,18 +553,142 @@ fn with_subsample(config: &ArchitectureConfig, first: usize, rest: usize) -> Arc
     c
 }
 
-/// The tuning grid for architecture A (or B): the preset with its activity thresholds' distances scaled.
-pub fn grid(base: &ArchitectureConfig, quick: bool, seed: u64) -> Vec<Candidate> {
+/// Applies a candidate spec to `base`: `+`-separated tokens, applied in order.
+/// - `preset`: no change; `dX`: every GWR distance threshold (-ln a_T) times X;
+/// - `at:LAYER=A`: that layer's a_T; `ep12=E`: epochs of layers 1-2; `epsts=E`: epochs of the top layer;
+/// - `sts1`/`sts3`: the top layer's window q; `zscore`/`minmax`: normalisation; `online`/`frozen`:
+///   labelling; `lrX`/`nlrX`: GWR BMU / neighbour learning rate; `hX`: GWR firing threshold h_T;
+///   `capX`: node caps times X; `gng`: GNG layers (one insertion every 100 inputs); `subA/B`: layer-1 /
+///   higher-layer subsampling; `mirror`: no change to the architecture, the protocol adds mirrored
+///   training copies ([`Candidate::mirror`]); `torso`: likewise, poses divided by the torso length
+///   ([`Candidate::torso`]).
+pub fn variant(base: &ArchitectureConfig, spec: &str) -> Result<ArchitectureConfig> {
+    let mut c = base.clone();
+    let num = |t: &str, p: &str| -> Result<f64> {
+        t[p.len()..]
+            .parse::<f64>()
+            .with_context(|| format!("bad number in variant token {t}"))
+    };
+    for t in spec.split('+').map(str::trim).filter(|t| !t.is_empty()) {
+        let top = c
+            .layers
+            .iter()
+            .position(|l| l.inputs.len() > 1)
+            .unwrap_or(c.layers.len() - 1);
+        match t {
+            "preset" | "mirror" | "torso" => {}
+            "zscore" => c.normalization = hierarchy::config::Normalization::ZScore,
+            "minmax" => c.normalization = hierarchy::config::Normalization::MinMax,
+            "online" => c.labelling = hierarchy::config::Labelling::Online,
+            "frozen" => c.labelling = hierarchy::config::Labelling::Frozen,
+            "gng" => c = c.with_gng_layers(100),
+            "sts1" | "sts3" => c.layers[top].window = if t == "sts1" { 1 } else { 3 },
+            _ if t.starts_with("at:") => {
+                let (layer, v) = t[3..]
+                    .split_once('=')
+                    .with_context(|| format!("bad token {t}"))?;
+                let v: f64 = v.parse().with_context(|| format!("bad token {t}"))?;
+                let l = c
+                    .layer_mut(layer)
+                    .with_context(|| format!("no layer {layer}"))?;
+                if let Some(a) = activity_threshold_mut(&mut l.network) {
+                    *a = v;
+                }
+            }
+            _ if t.starts_with("ep12=") => {
+                let e = num(t, "ep12=")? as usize;
+                for (i, l) in c.layers.iter_mut().enumerate() {
+                    if i != top {
+                        l.epochs = e;
+                    }
+                }
+            }
+            _ if t.starts_with("epsts=") => c.layers[top].epochs = num(t, "epsts=")? as usize,
+            _ if t.starts_with("sub") => {
+                let (x, y) = t[3..]
+                    .split_once('/')
+                    .with_context(|| format!("bad token {t}"))?;
+                c = with_subsample(&c, x.parse()?, y.parse()?);
+            }
+            _ if t.starts_with("cap") => {
+                let x = num(t, "cap")?;
+                for l in &mut c.layers {
+                    let n = ((l.network.max_nodes() as f64) * x).round().max(2.0) as usize;
+                    match &mut l.network {
+                        NetworkParams::Gwr(g) => g.max_nodes = n,
+                        NetworkParams::GammaGwr(g) => g.gwr.max_nodes = n,
+                        NetworkParams::Gng(g) => g.max_nodes = n,
+                    }
+                }
+            }
+            _ if t.starts_with("nlr")
+                || t.starts_with("lr")
+                || t.starts_with('h')
+                || t.starts_with('d') =>
+            {
+                let (p, x) = if let Some(r) = t.strip_prefix("nlr") {
+                    ("nlr", r)
+                } else if let Some(r) = t.strip_prefix("lr") {
+                    ("lr", r)
+                } else {
+                    t.split_at(1)
+                };
+                let x: f64 = x.parse().with_context(|| format!("bad token {t}"))?;
+                if p == "d" {
+                    c = scale_thresholds(&c, 1.0 / x);
+                    continue;
+                }
+                for l in &mut c.layers {
+                    let g = match &mut l.network {
+                        NetworkParams::Gwr(g) => g,
+                        NetworkParams::GammaGwr(g) => &mut g.gwr,
+                        NetworkParams::Gng(_) => continue,
+                    };
+                    match p {
+                        "nlr" => g.neighbor_learning_rate = x,
+                        "lr" => g.bmu_learning_rate = x,
+                        _ => g.firing_threshold = x,
+                    }
+                }
+            }
+            _ => anyhow::bail!("unknown variant token {t}"),
+        }
+    }
+    c.validate()
+        .map_err(|e| anyhow::anyhow!("variant {spec}: {e}"))?;
+    Ok(c)
+}
+
+/// The default candidates of the new-person grid (`SOM_RECOG_GRID`, `;`-separated specs, replaces them
+/// for exploration).
+///
+/// Exploration (all by leave-one-training-person-out, mean macro F per frame, seed 7; the history is in
+/// `docs/results/cad60-new-person.md`) found torso scaling, mirrored training copies, online labelling,
+/// higher node caps and lower distance thresholds (more nodes) to help together; the default grid keeps
+/// the preset and that combination so that the protocol runs in about three minutes.
+pub const DEFAULT_GRID: &[&str] = &["preset", "torso+online+mirror+cap2+d0.8"];
+
+/// The tuning grid for architecture A (or B): the preset (layer 1 trained on every 4th frame, higher
+/// layers on every 2nd) with each candidate's changes.
+pub fn grid(base: &ArchitectureConfig, quick: bool, seed: u64) -> Result<Vec<Candidate>> {
     let mut base = with_subsample(base, 4, 2);
     base.seed = seed;
-    let scales: &[f64] = if quick { &[1.0] } else { &[0.6, 1.0, 1.6] };
-    scales
-        .iter()
-        .map(|&s| {
-            (
-                format!("distance thresholds x{:.2}", 1.0 / s),
-                scale_thresholds(&base, s),
-            )
+    let specs: Vec<String> = match std::env::var("SOM_RECOG_GRID") {
+        Ok(v) if !v.trim().is_empty() => v.split(';').map(|s| s.trim().to_string()).collect(),
+        _ if quick => vec!["preset".into()],
+        _ => DEFAULT_GRID.iter().map(|s| s.to_string()).collect(),
+    };
+    specs
+        .into_iter()
+        .map(|spec| {
+            let has = |token: &str| spec.split('+').any(|t| t.trim() == token);
+            let (mirror, torso) = (has("mirror"), has("torso"));
+            Ok(Candidate {
+                config: variant(&base, &spec)?,
+                name: spec,
+                mirror,
+                torso,
+            })
         })
         .collect()
 }
@@ -389,13 +728,23 @@ fn metrics_json(m: &Metrics) -> serde_json::Value {
 /// What one split protocol measured.
 struct SplitResult {
     chosen: usize,
-    scores: Vec<f64>,
+    scores: Vec<Option<Validation>>,
     test: Evaluation,
-    lopo: Option<(f64, f64, f64, Vec<(u32, f64)>, f64)>,
+    lopo: Option<Lopo>,
+}
+
+/// Leave-one-person-out over all persons with the chosen config.
+struct Lopo {
+    precision: f64,
+    recall: f64,
+    f: f64,
+    f_window: f64,
+    sequence_accuracy: f64,
+    folds: Vec<(u32, f64, f64, f64)>,
 }
 
 /// Tunes on the training persons, tests on the test persons, and optionally runs leave-one-person-out
-/// over all persons with the chosen config.
+/// over all persons with the chosen config (the test and the folds run in parallel).
 fn split_protocol(
     ctx: &Context,
     data: &Data,
@@ -408,18 +757,33 @@ fn split_protocol(
         .iter()
         .filter(|s| !test_subjects.contains(&s.subject))
         .collect();
-    let test: Vec<&Prepared> = data
-        .sequences
-        .iter()
-        .filter(|s| test_subjects.contains(&s.subject))
-        .collect();
     let (chosen, scores) = if grid.len() > 1 {
-        select(ctx, grid, &data.classes, &train)?
+        let (c, v) = select(ctx, grid, &data.classes, &train)?;
+        (c, v.into_iter().map(Some).collect())
     } else {
-        (0, vec![f64::NAN])
+        (0, vec![None])
     };
-    let config = &grid[chosen].1;
-    let test_eval = evaluate(config, &data.classes, &train, &test)?;
+    let candidate = &grid[chosen];
+    let all: Vec<&Prepared> = data.sequences.iter().collect();
+    // Job 0: the test split; then one job per person for leave-one-person-out.
+    let mut jobs: Vec<Vec<u32>> = vec![test_subjects.to_vec()];
+    if lopo {
+        jobs.extend(subjects(&all).into_iter().map(|s| vec![s]));
+    }
+    let mut evals = parallel_map(&jobs, &|held: &Vec<u32>| {
+        let tr: Vec<&Prepared> = all
+            .iter()
+            .copied()
+            .filter(|x| !held.contains(&x.subject))
+            .collect();
+        let te: Vec<&Prepared> = all
+            .iter()
+            .copied()
+            .filter(|x| held.contains(&x.subject))
+            .collect();
+        evaluate_candidate(candidate, &data.classes, &tr, &te)
+    })?;
+    let test_eval = evals.remove(0);
     ctx.say(format!(
         "test: F {:.3}, trained {} frames in {:.1} s",
         test_eval.confusion.metrics().f_score,
@@ -427,24 +791,28 @@ fn split_protocol(
         test_eval.train_seconds
     ));
     let lopo = if lopo {
-        let all: Vec<&Prepared> = data.sequences.iter().collect();
-        let mut folds = Vec::new();
-        let (mut p, mut r, mut f) = (0.0, 0.0, 0.0);
-        let mut seq_acc = 0.0;
-        for s in subjects(&all) {
-            let tr: Vec<&Prepared> = all.iter().copied().filter(|x| x.subject != s).collect();
-            let te: Vec<&Prepared> = all.iter().copied().filter(|x| x.subject == s).collect();
-            let e = evaluate(config, &data.classes, &tr, &te)?;
+        let mut out = Lopo {
+            precision: 0.0,
+            recall: 0.0,
+            f: 0.0,
+            f_window: 0.0,
+            sequence_accuracy: 0.0,
+            folds: Vec::new(),
+        };
+        let n = evals.len().max(1) as f64;
+        for (held, e) in jobs[1..].iter().zip(&evals) {
             let m = e.confusion.metrics();
-            ctx.say(format!("leave out person {s}: F {:.3}", m.f_score));
-            p += m.precision_macro;
-            r += m.recall_macro;
-            f += m.f_score;
-            seq_acc += e.sequence_confusion.metrics().accuracy;
-            folds.push((s, m.f_score));
+            let wm = e.window_confusion.metrics();
+            let sa = e.sequence_confusion.metrics().accuracy;
+            ctx.say(format!("leave out person {}: F {:.3}", held[0], m.f_score));
+            out.precision += m.precision_macro / n;
+            out.recall += m.recall_macro / n;
+            out.f += m.f_score / n;
+            out.f_window += wm.f_score / n;
+            out.sequence_accuracy += sa / n;
+            out.folds.push((held[0], m.f_score, wm.f_score, sa));
         }
-        let n = folds.len().max(1) as f64;
-        Some((p / n, r / n, f / n, folds, seq_acc / n))
+        Some(out)
     } else {
         None
     };
@@ -475,25 +843,34 @@ fn header(ctx: &Context, id: &str, title: &str, data: &Data, encoding: Encoding)
     s
 }
 
-fn grid_section(grid: &[Candidate], chosen: usize, scores: &[f64], persons: &[u32]) -> String {
+fn grid_section(
+    grid: &[Candidate],
+    chosen: usize,
+    scores: &[Option<Validation>],
+    persons: &[u32],
+) -> String {
     let mut s = String::from("## Parameter choice (training persons only)\n\n");
     let _ = writeln!(
         s,
-        "Leave-one-training-person-out over persons {persons:?}, mean macro F per candidate; the test \
-         person(s) never took part.\n"
+        "Leave-one-training-person-out over persons {persons:?}: each candidate is trained on two of them \
+         and tested on the third, three times; the table gives the means over the three folds. The choice \
+         is the best mean macro F per frame (per decision); the test person never took part. Candidates \
+         are the preset with the changes named (see `variant` in `recognition.rs`).\n"
     );
     let rows: Vec<Vec<String>> = grid
         .iter()
         .zip(scores)
         .enumerate()
-        .map(|(i, ((name, _), sc))| {
+        .map(|(i, (Candidate { name, .. }, sc))| {
+            let (f, w, a) = match sc {
+                Some(v) => (pct(v.f_frame), pct(v.f_window), pct(v.sequence_accuracy)),
+                None => ("not tuned".into(), String::new(), String::new()),
+            };
             vec![
                 name.clone(),
-                if sc.is_nan() {
-                    "not tuned (quick run)".into()
-                } else {
-                    pct(*sc)
-                },
+                f,
+                w,
+                a,
                 if i == chosen {
                     "chosen".into()
                 } else {
@@ -502,11 +879,20 @@ fn grid_section(grid: &[Candidate], chosen: usize, scores: &[f64], persons: &[u3
             ]
         })
         .collect();
-    s.push_str(&markdown_table(&["candidate", "validation F", ""], &rows));
+    s.push_str(&markdown_table(
+        &[
+            "candidate",
+            "validation F per frame",
+            "F per 3 s window",
+            "sequence accuracy",
+            "",
+        ],
+        &rows,
+    ));
     let _ = write!(
         s,
         "\nThe chosen architecture file:\n\n```toml\n{}```\n\n",
-        grid[chosen].1.to_toml_string()
+        grid[chosen].config.to_toml_string()
     );
     s
 }
@@ -547,11 +933,33 @@ fn new_person(
     let test_subject = *subjects(&data.sequences.iter().collect::<Vec<_>>())
         .last()
         .unwrap_or(&4);
-    let grid = grid(&base, ctx.quick, ctx.seed);
+    let grid = grid(&base, ctx.quick, ctx.seed)?;
     let started = Instant::now();
+    if std::env::var_os("SOM_RECOG_VALIDATE_ONLY").is_some() {
+        // Exploration: the validation scores only, no test person.
+        let train: Vec<&Prepared> = data
+            .sequences
+            .iter()
+            .filter(|s| s.subject != test_subject)
+            .collect();
+        let (chosen, scores) = select(ctx, &grid, &data.classes, &train)?;
+        let persons = subjects(&train);
+        let scores: Vec<Option<Validation>> = scores.into_iter().map(Some).collect();
+        let text = format!(
+            "# {title} (validation only)\n\n{}",
+            grid_section(&grid, chosen, &scores, &persons)
+        );
+        let md = write(ctx, &format!("{id}.validation.md"), &text)?;
+        return Ok(Outcome {
+            rows: vec![],
+            files: vec![md],
+            metrics: json!({"validation": scores}),
+        });
+    }
     let r = split_protocol(ctx, &data, &grid, &[test_subject], !ctx.quick)?;
     let total_seconds = started.elapsed().as_secs_f64();
     let m = r.test.confusion.metrics();
+    let wm = r.test.window_confusion.metrics();
     let sm = r.test.sequence_confusion.metrics();
     let png = format!("{id}-confusion.png");
     r.test.confusion.to_png(
@@ -584,14 +992,21 @@ fn new_person(
             String::new(),
         ],
         vec![
-            "ours, per decision".into(),
+            "ours, per frame (per decision)".into(),
             pct(m.precision_macro),
             pct(m.recall_macro),
             pct(m.f_score),
             pct(m.accuracy),
         ],
         vec![
-            "ours, per sequence (majority)".into(),
+            format!("ours, per frame, majority of the last {WINDOW_FRAMES} frames"),
+            pct(wm.precision_macro),
+            pct(wm.recall_macro),
+            pct(wm.f_score),
+            pct(wm.accuracy),
+        ],
+        vec![
+            "ours, per sequence (majority of the whole sequence)".into(),
             pct(sm.precision_macro),
             pct(sm.recall_macro),
             pct(sm.f_score),
@@ -619,34 +1034,64 @@ fn new_person(
     );
     text.push_str(&metrics_table(&m));
     let _ = writeln!(text, "\n![confusion matrix]({png})\n");
-    let mut rows_out = vec![SummaryRow {
-        protocol: id.into(),
-        measure: "P / R / F, new person".into(),
-        chapter: format!("{} / {} / {}", chapter.0, chapter.1, chapter.2),
-        ours: format!(
+    let prf = |m: &Metrics| {
+        format!(
             "{} / {} / {}",
             pct(m.precision_macro),
             pct(m.recall_macro),
             pct(m.f_score)
-        ),
-        data: data.source.clone(),
-    }];
+        )
+    };
+    let chapter_prf = format!("{} / {} / {}", chapter.0, chapter.1, chapter.2);
+    let mut rows_out = vec![
+        SummaryRow {
+            protocol: id.into(),
+            measure: "P / R / F, new person, per frame".into(),
+            chapter: chapter_prf.clone(),
+            ours: prf(&m),
+            data: data.source.clone(),
+        },
+        SummaryRow {
+            protocol: id.into(),
+            measure: format!("P / R / F, new person, {WINDOW_FRAMES}-frame majority"),
+            chapter: chapter_prf.clone(),
+            ours: prf(&wm),
+            data: data.source.clone(),
+        },
+        SummaryRow {
+            protocol: id.into(),
+            measure: "P / R / F, new person, per sequence".into(),
+            chapter: chapter_prf,
+            ours: prf(&sm),
+            data: data.source.clone(),
+        },
+    ];
     let mut lopo_json = serde_json::Value::Null;
-    if let Some((p, rr, f, folds, seq_acc)) = &r.lopo {
+    if let Some(l) = &r.lopo {
         let _ = writeln!(
             text,
             "## Leave one person out (the chosen config, all persons)\n\nMean over folds: precision {}, \
-             recall {}, F {}; sequence accuracy {}.\n",
-            pct(*p),
-            pct(*rr),
-            pct(*f),
-            pct(*seq_acc)
+             recall {}, F {} per frame; F {} with the {WINDOW_FRAMES}-frame majority; sequence accuracy {}.\n",
+            pct(l.precision),
+            pct(l.recall),
+            pct(l.f),
+            pct(l.f_window),
+            pct(l.sequence_accuracy)
         );
-        let rows: Vec<Vec<String>> = folds
+        let rows: Vec<Vec<String>> = l
+            .folds
             .iter()
-            .map(|(s, f)| vec![s.to_string(), pct(*f)])
+            .map(|(s, f, w, a)| vec![s.to_string(), pct(*f), pct(*w), pct(*a)])
             .collect();
-        text.push_str(&markdown_table(&["test person", "F"], &rows));
+        text.push_str(&markdown_table(
+            &[
+                "test person",
+                "F per frame",
+                "F per window",
+                "sequence accuracy",
+            ],
+            &rows,
+        ));
         text.push_str(
             "\n(The parameters were chosen with person 4 held out; in the folds that test persons 1-3 the \
              choice has seen them, so these folds are slightly optimistic.)\n",
@@ -655,12 +1100,13 @@ fn new_person(
             protocol: id.into(),
             measure: "F, leave one person out (mean)".into(),
             chapter: "not reported".into(),
-            ours: pct(*f),
+            ours: pct(l.f),
             data: data.source.clone(),
         });
-        lopo_json = json!({"precision_macro": p, "recall_macro": rr, "f_score": f,
-            "sequence_accuracy": seq_acc,
-            "folds": folds.iter().map(|(s, f)| json!({"test_person": s, "f_score": f})).collect::<Vec<_>>()});
+        lopo_json = json!({"precision_macro": l.precision, "recall_macro": l.recall, "f_score": l.f,
+            "f_score_window": l.f_window, "sequence_accuracy": l.sequence_accuracy,
+            "folds": l.folds.iter().map(|(s, f, w, a)| json!({"test_person": s, "f_score": f,
+                "f_score_window": w, "sequence_accuracy": a})).collect::<Vec<_>>()});
     }
     let md = write(ctx, &format!("{id}.md"), &text)?;
     Ok(Outcome {
@@ -671,10 +1117,13 @@ fn new_person(
             "data": data.source,
             "real_data": data.real,
             "seed": ctx.seed,
-            "chosen": grid[r.chosen].0,
-            "validation_f_scores": r.scores,
-            "config_toml": grid[r.chosen].1.to_toml_string(),
+            "chosen": grid[r.chosen].name,
+            "mirror_augmentation": grid[r.chosen].mirror,
+            "validation": r.scores,
+            "config_toml": grid[r.chosen].config.to_toml_string(),
             "new_person_per_decision": metrics_json(&m),
+            "new_person_per_window": metrics_json(&wm),
+            "window_frames": WINDOW_FRAMES,
             "new_person_per_sequence": metrics_json(&sm),
             "train_seconds": r.test.train_seconds,
             "train_frames": r.test.train_frames,
@@ -1025,4 +1474,86 @@ pub fn run_utkinect(ctx: &Context) -> Result<Outcome> {
         &|s| s > 5,
         "- Split: subjects 1-5 train, 6-10 test (the common cross-subject split).\n\n",
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sliding_majority_follows_the_last_w_decisions() {
+        let l = [Some(0), Some(1), Some(1), None, Some(0), Some(0), Some(0)];
+        let m = sliding_majority(&l, 3, 2);
+        assert_eq!(
+            m,
+            vec![
+                Some(0),
+                Some(0),
+                Some(1),
+                Some(1),
+                Some(0),
+                Some(0),
+                Some(0)
+            ]
+        );
+        assert_eq!(sliding_majority(&[None, None], 5, 2), vec![None, None]);
+    }
+
+    fn synthetic_poses() -> (SkeletonSequence, Array2<f64>) {
+        let config = SynthConfig {
+            subjects: 1,
+            repetitions: 1,
+            actions: vec![Action::ALL[0]],
+            include_mistakes: false,
+            layout: Layout::Cad60,
+            frame_rate: 15.0,
+            seed: 3,
+            noise_std: 0.01,
+            dropout: 0.0,
+        };
+        let s = generate(&config).unwrap().remove(0).skeleton;
+        let poses = hip_relative(&s, PoseScaling::None).unwrap();
+        (s, poses)
+    }
+
+    #[test]
+    fn torso_scaling_after_the_fact_matches_the_encoder() {
+        let (s, poses) = synthetic_poses();
+        let want = hip_relative(&s, PoseScaling::TorsoLength).unwrap();
+        let got = torso_scaled(&poses);
+        assert_eq!(got.dim(), want.dim());
+        for (a, b) in got.iter().zip(want.iter()) {
+            assert!((a - b).abs() < 1e-9, "{a} vs {b}");
+        }
+    }
+
+    #[test]
+    fn mirroring_swaps_sides_negates_x_and_is_an_involution() {
+        let (_, poses) = synthetic_poses();
+        let m = mirrored(&poses);
+        // Left hand (5) of the mirror is the right hand (8) of the original, x negated.
+        assert_eq!(m[[0, 15]], -poses[[0, 24]]);
+        assert_eq!(m[[0, 16]], poses[[0, 25]]);
+        assert_eq!(m[[0, 17]], poses[[0, 26]]);
+        assert_eq!(m[[0, 0]], -poses[[0, 0]]);
+        assert_ne!(m, poses);
+        assert_eq!(mirrored(&m), poses);
+    }
+
+    #[test]
+    fn variants_apply_their_tokens() {
+        let base = ArchitectureConfig::architecture_a();
+        let v = variant(&base, "online+sts1+cap2+at:pose1=0.5").unwrap();
+        assert_eq!(v.labelling, hierarchy::config::Labelling::Online);
+        assert_eq!(v.layer("sts").unwrap().window, 1);
+        assert_eq!(
+            v.layer("pose1").unwrap().network.max_nodes(),
+            2 * base.layer("pose1").unwrap().network.max_nodes()
+        );
+        match &v.layer("pose1").unwrap().network {
+            NetworkParams::Gwr(g) => assert_eq!(g.activity_threshold, 0.5),
+            other => panic!("not GWR: {other:?}"),
+        }
+        assert!(variant(&base, "nonsense").is_err());
+    }
 }
