@@ -109,7 +109,11 @@ pub enum CsvError {
 /// and Kinect exports do), which then closes the line rather than opening an empty last field.
 fn split(line: &str, trailing_comma: bool) -> Vec<&str> {
     let line = line.trim_end_matches(['\r', '\n']).trim_end();
-    let line = if trailing_comma { line.strip_suffix(',').unwrap_or(line) } else { line };
+    let line = if trailing_comma {
+        line.strip_suffix(',').unwrap_or(line)
+    } else {
+        line
+    };
     line.split(',').map(str::trim).collect()
 }
 
