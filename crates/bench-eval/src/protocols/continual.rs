@@ -620,11 +620,10 @@ fn write_results(
             ),
         ]);
         if t.noise == Noise::Clean {
-            let data = if real {
-                format!(
-                    "{} (rendered from real skeletons where silhouettes)",
-                    t.data
-                )
+            let data = if real && t.data.ends_with("silhouettes") {
+                format!("{} rendered from real skeletons", t.data)
+            } else if real {
+                format!("{} (real)", t.data)
             } else {
                 format!("synthetic {}", t.data)
             };
@@ -645,9 +644,13 @@ fn write_results(
     }
     let mut panels = Vec::new();
     let data_names: Vec<String> = {
-        let mut v: Vec<String> = tracks.iter().map(|t| t.data.clone()).collect();
-        v.dedup();
-        v
+        let mut unique: Vec<String> = Vec::new();
+        for t in tracks {
+            if !unique.contains(&t.data) {
+                unique.push(t.data.clone());
+            }
+        }
+        unique
     };
     for d in &data_names {
         let series: Vec<Series> = tracks
