@@ -16,6 +16,7 @@
 //!   - per sequence: the majority of all of a sequence's decisions, one label per recording (CAD-60's
 //!     "new person" literature, after Sung et al., scores activities; with 15-16 test recordings one
 //!     recording is 6 points of accuracy).
+//!
 //!   The chapter does not say which level its 91.9 / 90.2 / 91 is on; the results files put it beside
 //!   all three.
 //! - Parameters: a grid of architecture variants ([`variant`]; `SOM_RECOG_GRID` replaces the default
