@@ -319,33 +319,7 @@ impl Engine {
 
     /// Removes nodes without edges (among `candidates`, or all), keeping at least two nodes.
     pub fn remove_isolated(&mut self, candidates: Option<&[usize]>) -> Removal {
-        let n = self.node_count();
-        let mut remove = vec![false; n];
-        let mut count = 0;
-        let mut mark = |j: usize, remove: &mut Vec<bool>| {
-            if !remove[j] && self.graph.degree(j) == 0 {
-                remove[j] = true;
-                count += 1;
-            }
-        };
-        match candidates {
-            Some(c) => c.iter().for_each(|&j| mark(j, &mut remove)),
-            None => (0..n).for_each(|j| mark(j, &mut remove)),
-        }
-        // Never go below two nodes: a network needs a BMU and a second. Keep the lowest ids.
-        if count > 0 && n - count < 2 {
-            let mut keep = 2 - (n - count);
-            for flag in remove.iter_mut() {
-                if keep == 0 {
-                    break;
-                }
-                if *flag {
-                    *flag = false;
-                    count -= 1;
-                    keep -= 1;
-                }
-            }
-        }
+        let (remove, count) = self.graph.isolated_mask(candidates);
         if count == 0 {
             return Removal::default();
         }

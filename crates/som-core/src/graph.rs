@@ -194,6 +194,39 @@ impl Graph {
         map
     }
 
+    /// Which nodes to remove as isolated: those without edges among `candidates` (all nodes when None),
+    /// keeping at least two nodes (a network needs a BMU and a second; the lowest ids stay). Returns the
+    /// mask and how many are flagged.
+    pub fn isolated_mask(&self, candidates: Option<&[usize]>) -> (Vec<bool>, usize) {
+        let n = self.node_count();
+        let mut remove = vec![false; n];
+        let mut count = 0;
+        let mut mark = |j: usize| {
+            if !remove[j] && self.degree(j) == 0 {
+                remove[j] = true;
+                count += 1;
+            }
+        };
+        match candidates {
+            Some(c) => c.iter().for_each(|&j| mark(j)),
+            None => (0..n).for_each(&mut mark),
+        }
+        if count > 0 && n - count < 2 {
+            let mut keep = 2 - (n - count);
+            for flag in remove.iter_mut() {
+                if keep == 0 {
+                    break;
+                }
+                if *flag {
+                    *flag = false;
+                    count -= 1;
+                    keep -= 1;
+                }
+            }
+        }
+        (remove, count)
+    }
+
     /// Every edge once, as (a, b, age) with a < b, in increasing order.
     pub fn edges(&self) -> Vec<(u32, u32, u32)> {
         let mut out = Vec::with_capacity(self.edge_count());

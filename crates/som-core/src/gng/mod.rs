@@ -183,32 +183,7 @@ impl Gng {
     }
 
     pub(crate) fn remove_isolated(&mut self, candidates: Option<&[usize]>) -> Removal {
-        let n = self.node_count();
-        let mut remove = vec![false; n];
-        let mut count = 0;
-        let list: Vec<usize> = match candidates {
-            Some(c) => c.to_vec(),
-            None => (0..n).collect(),
-        };
-        for j in list {
-            if !remove[j] && self.graph.degree(j) == 0 {
-                remove[j] = true;
-                count += 1;
-            }
-        }
-        if count > 0 && n - count < 2 {
-            let mut keep = 2 - (n - count);
-            for flag in remove.iter_mut() {
-                if keep == 0 {
-                    break;
-                }
-                if *flag {
-                    *flag = false;
-                    count -= 1;
-                    keep -= 1;
-                }
-            }
-        }
+        let (remove, count) = self.graph.isolated_mask(candidates);
         if count == 0 {
             return Removal::default();
         }
