@@ -1353,13 +1353,23 @@ pub fn run_ui_prmd(ctx: &Context) -> Result<Outcome> {
         }
         None => synthetic(ctx, Layout::UiPrmd, 30.0, Encoding::Joints)?,
     };
+    // The synthetic stand-in has fewer subjects than UI-PRMD's ten: its last subject tests.
+    let last_subject = data.sequences.iter().map(|s| s.subject).max().unwrap_or(0);
+    let (first_test, split) = if data.real {
+        (
+            8,
+            "- Split: subjects 1-7 train, 8-10 test (cross-subject).\n\n".to_string(),
+        )
+    } else {
+        (last_subject, format!("- Split: synthetic subjects below {last_subject} train, subject {last_subject} tests (cross-subject).\n\n"))
+    };
     cross_subject(
         ctx,
         "ui-prmd-recognition",
         UI_PRMD_TITLE,
         data,
-        &|s| s >= 8,
-        "- Split: subjects 1-7 train, 8-10 test (cross-subject).\n\n",
+        &|s| s >= first_test,
+        &split,
     )
 }
 
