@@ -40,31 +40,7 @@ pub const PARENTS: [i32; JOINTS] = [
     -1, 0, 1, 2, 3, 4, 2, 6, 7, 8, 2, 10, 11, 12, 0, 14, 15, 16, 0, 18, 19, 20,
 ];
 
-/// The joint names (0-based order of the files).
-pub const JOINT_NAMES: [&str; JOINTS] = [
-    "waist",
-    "spine",
-    "chest",
-    "neck",
-    "head",
-    "head_tip",
-    "left_collar",
-    "left_upper_arm",
-    "left_forearm",
-    "left_hand",
-    "right_collar",
-    "right_upper_arm",
-    "right_forearm",
-    "right_hand",
-    "left_upper_leg",
-    "left_lower_leg",
-    "left_foot",
-    "left_toes",
-    "right_upper_leg",
-    "right_lower_leg",
-    "right_foot",
-    "right_toes",
-];
+// The joint names are `features::layout::Layout::UiPrmd.names()` (one list for the whole project).
 
 /// The movements m01..m10, used as labels.
 pub const MOVEMENTS: [&str; 10] = [
