@@ -202,17 +202,8 @@ fn train_gwr(
     rng: &mut ChaCha8Rng,
 ) -> Result<Gwr> {
     let all = stack(sequences, sequences.first().map_or(0, |s| s.ncols()));
-    let mut net = Gwr::new(params.clone(), all.view(), rng)?;
-    let refs: Vec<SequenceRef<'_>> = sequences
-        .iter()
-        .map(|s| SequenceRef::unlabelled(s.view()))
-        .collect();
-    let options = TrainOptions {
-        evaluate: false,
-        ..TrainOptions::epochs(epochs)
-    };
-    train(&mut net, &refs, &options, &mut |_| {})?;
-    Ok(net)
+    let net = Gwr::new(params.clone(), all.view(), rng)?;
+    train_sequences(net, sequences, epochs)
 }
 
 fn train_gamma(
@@ -222,7 +213,16 @@ fn train_gamma(
     rng: &mut ChaCha8Rng,
 ) -> Result<GammaGwr> {
     let all = stack(sequences, sequences.first().map_or(0, |s| s.ncols()));
-    let mut net = GammaGwr::new(params.clone(), all.view(), rng)?;
+    let net = GammaGwr::new(params.clone(), all.view(), rng)?;
+    train_sequences(net, sequences, epochs)
+}
+
+/// Trains an initialised network on unlabelled sequences (the context resets at each sequence start).
+fn train_sequences<N: GrowingNetwork>(
+    mut net: N,
+    sequences: &[Array2<f64>],
+    epochs: usize,
+) -> Result<N> {
     let refs: Vec<SequenceRef<'_>> = sequences
         .iter()
         .map(|s| SequenceRef::unlabelled(s.view()))

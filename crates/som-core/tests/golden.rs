@@ -1,6 +1,6 @@
 //! Golden figures of a faithful implementation (algorithms.md section 7) and the habituation counts.
 
-use ndarray::{Array2, ArrayView2};
+use ndarray::Array2;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use som_core::*;
@@ -21,85 +21,87 @@ pub fn iris() -> (Array2<f64>, Vec<Option<u32>>) {
     )
 }
 
-fn run(net: &mut Network, data: ArrayView2<'_, f64>, epochs: usize) -> TrainReport {
-    train(
-        net,
-        &[SequenceRef::unlabelled(data)],
-        &TrainOptions::epochs(epochs),
+/// One reference figure of algorithms.md section 7: 30 epochs over Iris in file order, first two samples.
+struct Reference {
+    params: NetworkParams,
+    peak_nodes: Option<usize>,
+    nodes: usize,
+    edges: usize,
+    first_error: (f64, f64),
+    last_error: (f64, f64),
+}
+
+fn check(reference: Reference) {
+    let (data, _) = iris();
+    let mut net = reference
+        .params
+        .build(data.view(), &mut ChaCha8Rng::seed_from_u64(0))
+        .unwrap();
+    let report = train(
+        &mut net,
+        &[SequenceRef::unlabelled(data.view())],
+        &TrainOptions::epochs(30),
         &mut |_| {},
     )
-    .unwrap()
+    .unwrap();
+    let first = report.epochs[0].quantization_error;
+    let last = report.epochs[29].quantization_error;
+    let got = (
+        net.peak_nodes(),
+        net.node_count(),
+        net.edge_count(),
+        first,
+        last,
+    );
+    if let Some(peak) = reference.peak_nodes {
+        assert_eq!(net.peak_nodes(), peak, "{got:?}");
+    }
+    assert_eq!(net.node_count(), reference.nodes, "{got:?}");
+    assert_eq!(net.edge_count(), reference.edges, "{got:?}");
+    assert!(
+        (first - reference.first_error.0).abs() < reference.first_error.1,
+        "{got:?}"
+    );
+    assert!(
+        (last - reference.last_error.0).abs() < reference.last_error.1,
+        "{got:?}"
+    );
 }
 
 #[test]
 fn gwr_with_the_authors_options_matches_the_reference_figures() {
-    let (data, _) = iris();
-    let params = NetworkParams::Gwr(GwrParams::author(150));
-    let mut net = params
-        .build(data.view(), &mut ChaCha8Rng::seed_from_u64(0))
-        .unwrap();
-    let report = run(&mut net, data.view(), 30);
-    let first = &report.epochs[0];
-    let last = report.epochs.last().unwrap();
-    println!(
-        "peak {} end {} edges {} qe {} -> {}",
-        net.peak_nodes(),
-        net.node_count(),
-        net.edge_count(),
-        first.quantization_error,
-        last.quantization_error
-    );
-    assert_eq!(net.peak_nodes(), 31);
-    assert_eq!(net.node_count(), 30);
-    assert_eq!(net.edge_count(), 40);
-    assert!((first.quantization_error - 0.1161).abs() < 5e-4);
-    assert!((last.quantization_error - 0.0804).abs() < 5e-4);
+    check(Reference {
+        params: NetworkParams::Gwr(GwrParams::author(150)),
+        peak_nodes: Some(31),
+        nodes: 30,
+        edges: 40,
+        first_error: (0.1161, 5e-4),
+        last_error: (0.0804, 5e-4),
+    });
 }
 
 #[test]
 fn gwr_with_the_defaults_matches_the_reference_figures() {
-    let (data, _) = iris();
-    let params = NetworkParams::Gwr(GwrParams::new(150).init(Init::First));
-    let mut net = params
-        .build(data.view(), &mut ChaCha8Rng::seed_from_u64(0))
-        .unwrap();
-    let report = run(&mut net, data.view(), 30);
-    let first = &report.epochs[0];
-    let last = report.epochs.last().unwrap();
-    println!(
-        "end {} edges {} qe {} -> {}",
-        net.node_count(),
-        net.edge_count(),
-        first.quantization_error,
-        last.quantization_error
-    );
-    assert_eq!(net.node_count(), 39);
-    assert_eq!(net.edge_count(), 60);
-    assert!((first.quantization_error - 0.1225).abs() < 5e-4);
-    assert!((last.quantization_error - 0.0780).abs() < 5e-4);
+    check(Reference {
+        params: NetworkParams::Gwr(GwrParams::new(150).init(Init::First)),
+        peak_nodes: None,
+        nodes: 39,
+        edges: 60,
+        first_error: (0.1225, 5e-4),
+        last_error: (0.0780, 5e-4),
+    });
 }
 
 #[test]
 fn gng_with_fritzkes_defaults_matches_the_reference_figures() {
-    let (data, _) = iris();
-    let params = NetworkParams::Gng(GngParams::new(150).init(Init::First));
-    let mut net = params
-        .build(data.view(), &mut ChaCha8Rng::seed_from_u64(0))
-        .unwrap();
-    let report = run(&mut net, data.view(), 30);
-    let first = &report.epochs[0];
-    let last = report.epochs.last().unwrap();
-    println!(
-        "end {} edges {} qe {} -> {}",
-        net.node_count(),
-        net.edge_count(),
-        first.quantization_error,
-        last.quantization_error
-    );
-    assert_eq!(net.node_count(), 47);
-    assert_eq!(net.edge_count(), 71);
-    assert!((first.quantization_error - 0.262).abs() < 5e-3);
-    assert!((last.quantization_error - 0.0608).abs() < 5e-4);
+    check(Reference {
+        params: NetworkParams::Gng(GngParams::new(150).init(Init::First)),
+        peak_nodes: None,
+        nodes: 47,
+        edges: 71,
+        first_error: (0.262, 5e-3),
+        last_error: (0.0608, 5e-4),
+    });
 }
 
 /// From h = 1, a BMU falls below 0.1 after 8 wins (tau_b = 0.3) and a neighbour after 27 (tau_n = 0.1).
