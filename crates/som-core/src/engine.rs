@@ -14,6 +14,7 @@ use crate::gwr::{EdgeAging, GwrParams, Habituation, Init, Pruning};
 use crate::kernel;
 use crate::labels::LabelStore;
 use crate::step::{Bmu, InferenceState, Removal, Step};
+use crate::store::NodeStore;
 
 /// The full state of a GWR-family network (also its serialized form inside a snapshot).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -24,8 +25,8 @@ pub(crate) struct Engine {
     pub alphas: Vec<f64>,
     pub beta: f64,
     pub rule: ContextRule,
-    /// N x (K+1) x d, node-major.
-    pub nodes: Vec<f64>,
+    /// N x (K+1) x d, node-major (with the scan's blocked copy beside it).
+    pub nodes: NodeStore,
     pub habituation: Vec<f64>,
     /// Accumulated t/tau of the closed-form habituation (unused by the discrete rule).
     pub habituation_time: Vec<f64>,
@@ -111,7 +112,7 @@ impl Engine {
             alphas,
             beta,
             rule,
-            nodes,
+            nodes: NodeStore::from_rows(nodes),
             habituation: vec![1.0; 2],
             habituation_time: vec![0.0; 2],
             graph: Graph::with_nodes(2),
@@ -157,10 +158,12 @@ impl Engine {
     /// BMU and second on the query (x followed by the context), in the network's distance.
     fn two_nearest(&self, query: &[f64]) -> ((usize, f64), (usize, f64)) {
         if self.depth == 0 {
-            let ((b, db), (s, ds)) = kernel::scan(&self.nodes, self.dim, query, None);
+            let blocks = self.nodes.blocks(self.stride());
+            let ((b, db), (s, ds)) = kernel::scan(blocks, self.dim, query, None);
             ((b, db.sqrt()), (s, ds.sqrt()))
         } else {
-            kernel::scan(&self.nodes, self.dim, query, Some(&self.alphas))
+            let blocks = self.nodes.blocks(self.stride());
+            kernel::scan(blocks, self.dim, query, Some(&self.alphas))
         }
     }
 
@@ -180,11 +183,12 @@ impl Engine {
     }
 
     fn adapt(&mut self, j: usize, rate: f64) {
-        let s = self.stride();
-        let node = &mut self.nodes[j * s..(j + 1) * s];
-        for (v, q) in node.iter_mut().zip(&self.scratch.query) {
-            *v += rate * (q - *v);
-        }
+        let query = &self.scratch.query;
+        self.nodes.update_row(j, self.stride(), |node| {
+            for (v, q) in node.iter_mut().zip(query) {
+                *v += rate * (q - *v);
+            }
+        });
     }
 
     /// One online update. `x` must be checked by the caller.
@@ -238,10 +242,9 @@ impl Engine {
             && self.node_count() < self.params.max_nodes
         {
             let r = self.node_count();
-            for i in 0..stride {
-                let v = (self.nodes[b * stride + i] + self.scratch.query[i]) / 2.0;
-                self.nodes.push(v);
-            }
+            let query = &self.scratch.query;
+            self.nodes
+                .push_row(stride, |rows, i| (rows[b * stride + i] + query[i]) / 2.0);
             self.habituation.push(1.0);
             self.habituation_time.push(0.0);
             self.graph.add_node();
@@ -324,13 +327,7 @@ impl Engine {
             return Removal::default();
         }
         let stride = self.stride();
-        let old_nodes = std::mem::take(&mut self.nodes);
-        self.nodes = old_nodes
-            .chunks_exact(stride)
-            .zip(&remove)
-            .filter(|(_, &g)| !g)
-            .flat_map(|(c, _)| c.iter().copied())
-            .collect();
+        self.nodes.remove_nodes(stride, &remove);
         let keep = |v: &mut Vec<f64>| {
             let old = std::mem::take(v);
             *v = old

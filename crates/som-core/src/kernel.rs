@@ -1,15 +1,82 @@
-//! The distance kernels of the BMU scan. Fixed accumulation order, so results never depend on threads.
+//! The distance kernels of the BMU scan. Fixed accumulation order, so results never depend on threads
+//! or on the instruction set.
 //!
-//! The scans are `#[inline(always)]` so that [`scan`] can compile them for the widest vector unit the
-//! processor has (pulp's runtime detection, safe code). The arithmetic is the same on every path: Rust
-//! never fuses or reorders floating-point operations, and the eight accumulators fix the summation
-//! order, so wider vectors only pack more of the same operations into one instruction.
+//! The scan reads the nodes in blocks of eight ([`Blocks`], kept beside the node-major weights by
+//! `crate::store::NodeStore`): lane `l` of every vector operation belongs to node `8b + l` and does
+//! exactly the scalar arithmetic of [`squared_distance`] (eight accumulators, a tail, one fixed
+//! combination; Rust never fuses or reorders floating-point operations), so one AVX-512 instruction
+//! (or two AVX2 ones, or eight scalar ones) serves eight nodes and the result is bit-identical on
+//! every path. The scans are `#[inline(always)]` so that [`scan`] can compile them for the widest
+//! vector unit the processor has (pulp's runtime detection, safe code).
 
-/// The two-nearest scan of [`two_nearest`] (no `alphas`) or [`two_nearest_context`], run through pulp so
-/// that its body is compiled inside a function with the detected target features (AVX2 and FMA where
-/// present). A plain closure would not do: it is compiled on its own, for the baseline instruction set.
+/// Nodes per block of [`Blocks`]: the scan computes eight distances side by side.
+pub(crate) const LANES: usize = 8;
+
+/// The node vectors in blocks of [`LANES`] nodes, value-major inside a block: value `i` of node `j`
+/// sits at `(j / LANES) * stride * LANES + i * LANES + j % LANES`. The last block is padded with
+/// zeros (lanes past `len` are computed and ignored).
+///
+/// This layout lets the scan keep the summation order of [`squared_distance`] for every node (each
+/// lane does exactly the scalar arithmetic) while one vector instruction serves eight nodes, so the
+/// result is bit-identical to the node-by-node scan on every instruction set.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub(crate) struct Blocks {
+    stride: usize,
+    len: usize,
+    values: Vec<f64>,
+}
+
+impl Blocks {
+    /// Blocks the node-major `rows` (`stride` values a node; a partial last row is ignored).
+    pub fn build(rows: &[f64], stride: usize) -> Self {
+        let mut blocks = Self {
+            stride,
+            len: 0,
+            values: Vec::new(),
+        };
+        if let Some(n) = rows.len().checked_div(stride) {
+            blocks.values.reserve(n.div_ceil(LANES) * stride * LANES);
+            for row in rows.chunks_exact(stride) {
+                blocks.push_row(row);
+            }
+        }
+        blocks
+    }
+
+    pub fn stride(&self) -> usize {
+        self.stride
+    }
+
+    /// Nodes held.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    pub fn push_row(&mut self, row: &[f64]) {
+        if self.len % LANES == 0 {
+            let grown = self.values.len() + self.stride * LANES;
+            self.values.resize(grown, 0.0);
+        }
+        self.len += 1;
+        self.set_row(self.len - 1, row);
+    }
+
+    #[inline]
+    pub fn set_row(&mut self, j: usize, row: &[f64]) {
+        debug_assert_eq!(row.len(), self.stride);
+        let base = (j / LANES) * self.stride * LANES + j % LANES;
+        for (i, &v) in row.iter().enumerate() {
+            self.values[base + i * LANES] = v;
+        }
+    }
+}
+
+/// The two-nearest scan of [`two_nearest_blocked`] (no `alphas`) or [`two_nearest_context_blocked`],
+/// run through pulp so that its body is compiled inside a function with the detected target features
+/// (AVX-512, AVX2 and FMA where present). A plain closure would not do: it is compiled on its own, for
+/// the baseline instruction set.
 pub(crate) struct Scan<'a> {
-    pub nodes: &'a [f64],
+    pub blocks: &'a Blocks,
     pub dim: usize,
     pub query: &'a [f64],
     pub alphas: Option<&'a [f64]>,
@@ -21,8 +88,8 @@ impl pulp::WithSimd for Scan<'_> {
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
         match self.alphas {
-            None => two_nearest(self.nodes, self.dim, self.query),
-            Some(alphas) => two_nearest_context(self.nodes, self.dim, alphas, self.query),
+            None => two_nearest_blocked(self.blocks, self.query),
+            Some(alphas) => two_nearest_context_blocked(self.blocks, self.dim, alphas, self.query),
         }
     }
 }
@@ -30,17 +97,164 @@ impl pulp::WithSimd for Scan<'_> {
 /// Runs the scan for the best instruction set found at run time.
 #[inline]
 pub(crate) fn scan(
-    nodes: &[f64],
+    blocks: &Blocks,
     dim: usize,
     query: &[f64],
     alphas: Option<&[f64]>,
 ) -> ((usize, f64), (usize, f64)) {
     pulp::Arch::new().dispatch(Scan {
-        nodes,
+        blocks,
         dim,
         query,
         alphas,
     })
+}
+
+/// `acc[l] += (q - w[l])^2` for the eight lanes: straight-line code over a constant range, which LLVM
+/// turns into one vector subtract, multiply and add (never fused) on every instruction set.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)]
+fn accumulate(acc: &mut [f64; LANES], q: f64, w: &[f64]) {
+    let w: &[f64; LANES] = w.try_into().expect("a lane group");
+    for l in 0..LANES {
+        let d = q - w[l];
+        acc[l] += d * d;
+    }
+}
+
+/// [`squared_distance`] from `x` to each of the eight nodes of one block level (`x.len()` values a
+/// node, value-major). Lane by lane the operations and their order are those of [`squared_distance`]:
+/// accumulator `k` takes values `k, k + 8, ...`, the rest goes to a separate tail, and the same
+/// combination closes. The eight accumulators are written out so that each stays in one register
+/// (an indexed 8 x 8 array was left in memory by LLVM when the function is inlined into a loop).
+#[inline(always)]
+fn block_squared(level: &[f64], x: &[f64]) -> [f64; LANES] {
+    const Z: [f64; LANES] = [0.0; LANES];
+    let full = x.len() / 8 * 8;
+    let (mut a0, mut a1, mut a2, mut a3, mut a4, mut a5, mut a6, mut a7) = (Z, Z, Z, Z, Z, Z, Z, Z);
+    for (xc, wc) in x[..full]
+        .chunks_exact(8)
+        .zip(level[..full * LANES].chunks_exact(8 * LANES))
+    {
+        let xc: &[f64; 8] = xc.try_into().expect("chunks of 8");
+        let wc: &[f64; 8 * LANES] = wc.try_into().expect("chunks of 8 * LANES");
+        accumulate(&mut a0, xc[0], &wc[0..LANES]);
+        accumulate(&mut a1, xc[1], &wc[LANES..2 * LANES]);
+        accumulate(&mut a2, xc[2], &wc[2 * LANES..3 * LANES]);
+        accumulate(&mut a3, xc[3], &wc[3 * LANES..4 * LANES]);
+        accumulate(&mut a4, xc[4], &wc[4 * LANES..5 * LANES]);
+        accumulate(&mut a5, xc[5], &wc[5 * LANES..6 * LANES]);
+        accumulate(&mut a6, xc[6], &wc[6 * LANES..7 * LANES]);
+        accumulate(&mut a7, xc[7], &wc[7 * LANES..8 * LANES]);
+    }
+    let mut tail = Z;
+    for (&q, w) in x[full..]
+        .iter()
+        .zip(level[full * LANES..].chunks_exact(LANES))
+    {
+        accumulate(&mut tail, q, w);
+    }
+    let mut out = Z;
+    for (l, o) in out.iter_mut().enumerate() {
+        *o = ((a0[l] + a4[l]) + (a1[l] + a5[l])) + ((a2[l] + a6[l]) + (a3[l] + a7[l])) + tail[l];
+    }
+    out
+}
+
+/// True when some lane is below `limit` (no early exit, so it vectorises).
+#[inline(always)]
+fn any_below(values: &[f64; LANES], limit: f64) -> bool {
+    values.iter().fold(false, |any, &v| any | (v < limit))
+}
+
+/// Offers the lanes of one block, in node order, to the running best and second (the comparisons of
+/// the node-by-node scan, so ties go to the lowest id).
+#[inline(always)]
+fn offer(
+    values: &[f64; LANES],
+    first: usize,
+    len: usize,
+    best: &mut (usize, f64),
+    second: &mut (usize, f64),
+) {
+    for (l, &d) in values.iter().enumerate().take(len - first) {
+        if d < best.1 {
+            *second = *best;
+            *best = (first + l, d);
+        } else if d < second.1 {
+            *second = (first + l, d);
+        }
+    }
+}
+
+/// The two nearest nodes to `x` by squared Euclidean distance, eight nodes at a time; bit-identical
+/// to [`two_nearest`] on the same rows. Ties go to the lowest id; second is best when only one node.
+#[inline(always)]
+pub(crate) fn two_nearest_blocked(blocks: &Blocks, x: &[f64]) -> ((usize, f64), (usize, f64)) {
+    debug_assert_eq!(x.len(), blocks.stride);
+    let mut best = (0usize, f64::INFINITY);
+    let mut second = (0usize, f64::INFINITY);
+    let width = blocks.stride * LANES;
+    if width > 0 {
+        for (bi, block) in blocks.values.chunks_exact(width).enumerate() {
+            let d = block_squared(block, x);
+            // A block none of whose nodes beats the second best changes nothing.
+            if any_below(&d, second.1) {
+                offer(&d, bi * LANES, blocks.len, &mut best, &mut second);
+            }
+        }
+    }
+    if second.1 == f64::INFINITY {
+        second = best;
+    }
+    (best, second)
+}
+
+/// The two nearest nodes by the Gamma-GWR distance `sum_k alpha_k ||q_k - node_k||`, eight nodes at a
+/// time; bit-identical to [`two_nearest_context`]. A block is dropped as soon as none of its partial
+/// sums is below the second best: the remaining terms are non-negative and floating-point addition of
+/// non-negative terms never decreases, so no node that could win is dropped.
+#[inline(always)]
+pub(crate) fn two_nearest_context_blocked(
+    blocks: &Blocks,
+    dim: usize,
+    alphas: &[f64],
+    query: &[f64],
+) -> ((usize, f64), (usize, f64)) {
+    debug_assert_eq!(blocks.stride, dim * alphas.len());
+    let mut best = (0usize, f64::INFINITY);
+    let mut second = (0usize, f64::INFINITY);
+    let width = blocks.stride * LANES;
+    if width > 0 {
+        'blocks: for (bi, block) in blocks.values.chunks_exact(width).enumerate() {
+            let mut levels = block.chunks_exact(dim * LANES).zip(query.chunks_exact(dim));
+            let mut total = [0.0f64; LANES];
+            let Some((level, q)) = levels.next() else {
+                continue;
+            };
+            let ss = block_squared(level, q);
+            for (t, s) in total.iter_mut().zip(ss) {
+                *t = alphas[0] * s.sqrt();
+            }
+            if !any_below(&total, second.1) {
+                continue;
+            }
+            for ((level, q), &alpha) in levels.zip(&alphas[1..]) {
+                let ss = block_squared(level, q);
+                for (t, s) in total.iter_mut().zip(ss) {
+                    *t += alpha * s.sqrt();
+                }
+                if !any_below(&total, second.1) {
+                    continue 'blocks;
+                }
+            }
+            offer(&total, bi * LANES, blocks.len, &mut best, &mut second);
+        }
+    }
+    if second.1 == f64::INFINITY {
+        second = best;
+    }
+    (best, second)
 }
 
 /// Squared Euclidean distance with eight independent accumulators (vectorises well, fixed order).
@@ -66,6 +280,7 @@ pub(crate) fn squared_distance(a: &[f64], b: &[f64]) -> f64 {
     ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7])) + tail
 }
 
+#[cfg(test)]
 /// [`squared_distance`], or None as soon as a partial sum reaches `limit` (checked after every 16
 /// values). The partial sum combines the same accumulators the full sum does, and every term is
 /// non-negative, so a None means the full result would be `>= limit` too; a Some is bit-identical to
@@ -105,6 +320,7 @@ pub(crate) fn distance(a: &[f64], b: &[f64]) -> f64 {
     squared_distance(a, b).sqrt()
 }
 
+#[cfg(test)]
 /// The two nearest rows of `rows` (row-major, `dim` wide) to `x` by squared Euclidean distance.
 /// Ties go to the lowest id. Returns ((best, best_sq), (second, second_sq)); second is best when only one row.
 #[inline(always)]
@@ -141,6 +357,7 @@ pub(crate) fn context_distance(query: &[f64], node: &[f64], dim: usize, alphas: 
     total
 }
 
+#[cfg(test)]
 /// The two nearest nodes by the Gamma-GWR distance. `nodes` holds (K+1)*dim values a node.
 ///
 /// Levels are summed in order and a node is dropped as soon as its partial sum reaches the current
@@ -232,10 +449,77 @@ mod tests {
         }
     }
 
+    /// Values in [0, 1) with many repeats, so that ties between nodes are common.
+    fn values(count: usize, seed: usize, levels: usize) -> Vec<f64> {
+        (0..count)
+            .map(|i| (((i + seed) * 7919 + seed * 104_729) % levels) as f64 / levels as f64)
+            .collect()
+    }
+
+    /// The blocked scans return exactly (ids and bits) what the node-by-node scans return, for every
+    /// dimension around the chunk and lane sizes, node counts around block edges, and K = 0..3.
+    #[test]
+    fn blocked_scans_are_bit_identical_to_the_row_scans() {
+        for dim in [1, 3, 7, 8, 9, 15, 16, 17, 24, 39, 41] {
+            for n in [1, 2, 7, 8, 9, 16, 17, 63] {
+                for levels in [3, 97] {
+                    let rows = values(n * dim, dim + n, levels);
+                    let blocks = Blocks::build(&rows, dim);
+                    for q in 0..6 {
+                        let x = values(dim, q * 13 + n, levels);
+                        let want = two_nearest(&rows, dim, &x);
+                        let got = two_nearest_blocked(&blocks, &x);
+                        let got_simd = scan(&blocks, dim, &x, None);
+                        assert_eq!(got.0 .0, want.0 .0, "dim {dim} n {n} q {q}");
+                        assert_eq!(got.1 .0, want.1 .0, "dim {dim} n {n} q {q}");
+                        assert_eq!(got.0 .1.to_bits(), want.0 .1.to_bits());
+                        assert_eq!(got.1 .1.to_bits(), want.1 .1.to_bits());
+                        assert_eq!(got_simd, got);
+                    }
+                    for alphas in [
+                        &[1.0][..],
+                        &[0.6, 0.4],
+                        &[0.5, 0.3, 0.2],
+                        &[0.4, 0.3, 0.2, 0.1],
+                    ] {
+                        let stride = dim * alphas.len();
+                        let nodes = values(n * stride, dim * 3 + n, levels);
+                        let blocks = Blocks::build(&nodes, stride);
+                        for q in 0..4 {
+                            let x = values(stride, q * 7 + dim, levels);
+                            let want = two_nearest_context(&nodes, dim, alphas, &x);
+                            let got = two_nearest_context_blocked(&blocks, dim, alphas, &x);
+                            let got_simd = scan(&blocks, dim, &x, Some(alphas));
+                            assert_eq!((got.0 .0, got.1 .0), (want.0 .0, want.1 .0));
+                            assert_eq!(got.0 .1.to_bits(), want.0 .1.to_bits());
+                            assert_eq!(got.1 .1.to_bits(), want.1 .1.to_bits());
+                            assert_eq!(got_simd, got);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn blocks_lay_node_values_out_by_lane() {
+        let rows: Vec<f64> = (0..9 * 2).map(|v| v as f64).collect();
+        let blocks = Blocks::build(&rows, 2);
+        assert_eq!(blocks.len(), 9);
+        assert_eq!(blocks.values.len(), 2 * 2 * LANES);
+        // Node 3, value 1 is rows[7]; node 8 (second block, lane 0), value 1 is rows[17].
+        assert_eq!(blocks.values[LANES + 3], 7.0);
+        assert_eq!(blocks.values[2 * LANES + LANES], 17.0);
+        // Padding lanes are zero.
+        assert_eq!(blocks.values[2 * LANES + 1], 0.0);
+    }
+
     #[test]
     fn two_nearest_breaks_ties_to_lowest_id() {
         let rows = [1.0, 0.0, -1.0, 0.0, 1.0, 0.0];
         let ((b, _), (s, _)) = two_nearest(&rows, 2, &[0.0, 0.0]);
+        assert_eq!((b, s), (0, 1));
+        let ((b, _), (s, _)) = two_nearest_blocked(&Blocks::build(&rows, 2), &[0.0, 0.0]);
         assert_eq!((b, s), (0, 1));
     }
 }

@@ -44,6 +44,7 @@ pub mod labels;
 pub mod network;
 pub mod snapshot;
 pub mod step;
+mod store;
 pub mod train;
 
 pub use batch::bmu_batch;

@@ -22,13 +22,14 @@ use crate::gwr::GwrParams;
 use crate::kernel;
 use crate::labels::LabelStore;
 use crate::step::{Bmu, InferenceState, Removal, Step};
+use crate::store::NodeStore;
 
 /// A GNG network.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Gng {
     pub(crate) params: GngParams,
     pub(crate) dim: usize,
-    pub(crate) nodes: Vec<f64>,
+    pub(crate) nodes: NodeStore,
     pub(crate) errors: Vec<f64>,
     pub(crate) graph: Graph,
     pub(crate) labels: LabelStore,
@@ -89,14 +90,15 @@ impl Gng {
     }
 
     fn move_towards(&mut self, j: usize, x: &[f64], rate: f64) {
-        let d = self.dim;
-        for (w, v) in self.nodes[j * d..(j + 1) * d].iter_mut().zip(x) {
-            *w += rate * (v - *w);
-        }
+        self.nodes.update_row(j, self.dim, |w| {
+            for (w, v) in w.iter_mut().zip(x) {
+                *w += rate * (v - *w);
+            }
+        });
     }
 
     pub(crate) fn step(&mut self, x: &[f64], label: Option<u32>) -> Step {
-        let ((s1, d1), (s2, _)) = kernel::scan(&self.nodes, self.dim, x, None);
+        let ((s1, d1), (s2, _)) = kernel::scan(self.nodes.blocks(self.dim), self.dim, x, None);
         let dist = d1.sqrt();
         if let Some(l) = label {
             self.labels.count(s1, l, self.params.label_decay);
@@ -165,10 +167,9 @@ impl Gng {
         }
         let f = f?;
         let r = n;
-        for i in 0..self.dim {
-            let v = (self.nodes[q * self.dim + i] + self.nodes[f * self.dim + i]) / 2.0;
-            self.nodes.push(v);
-        }
+        let d = self.dim;
+        self.nodes
+            .push_row(d, |rows, i| (rows[q * d + i] + rows[f * d + i]) / 2.0);
         self.graph.add_node();
         self.graph.connect(r, q, 0);
         self.graph.connect(r, f, 0);
@@ -187,14 +188,7 @@ impl Gng {
         if count == 0 {
             return Removal::default();
         }
-        let d = self.dim;
-        let old = std::mem::take(&mut self.nodes);
-        self.nodes = old
-            .chunks_exact(d)
-            .zip(&remove)
-            .filter(|(_, &g)| !g)
-            .flat_map(|(c, _)| c.iter().copied())
-            .collect();
+        self.nodes.remove_nodes(self.dim, &remove);
         let old_e = std::mem::take(&mut self.errors);
         self.errors = old_e
             .into_iter()
@@ -213,7 +207,7 @@ impl Gng {
 
     pub(crate) fn infer(&self, x: &[f64]) -> Result<Bmu, DataError> {
         check_row(0, x, self.dim)?;
-        let ((b, d), _) = kernel::scan(&self.nodes, self.dim, x, None);
+        let ((b, d), _) = kernel::scan(self.nodes.blocks(self.dim), self.dim, x, None);
         let d = d.sqrt();
         Ok(Bmu {
             node: b,
