@@ -163,7 +163,7 @@ fn grown(n: usize, dim: usize, depth: usize) -> (Network, Vec<Vec<f64>>) {
 
 fn steps(c: &mut Criterion) {
     let mut group = c.benchmark_group("step");
-    for &(n, depth) in &[(100, 0), (1_000, 0), (10_000, 0), (1_000, 2)] {
+    for &(n, depth) in &[(100, 0), (1_000, 0), (2_000, 0), (10_000, 0), (1_000, 2)] {
         let (net, queries) = grown(n, 39, depth);
         let label = format!("N={n} d=39 K={depth}");
         group.bench_with_input(BenchmarkId::new("training step", &label), &n, |b, _| {
