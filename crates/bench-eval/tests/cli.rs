@@ -276,3 +276,89 @@ fn the_fig2_protocol_writes_its_table_plot_and_index() {
         "{index}"
     );
 }
+
+/// A grey frame with a dark 4 x 4 square at (x, y): the KTH look (dark person, bright background).
+fn square_png(path: &Path, width: u32, height: u32, x: u32, y: u32) {
+    let img = image::GrayImage::from_fn(width, height, |px, py| {
+        let inside = px >= x && px < x + 4 && py >= y && py < y + 4;
+        image::Luma([if inside { 20 } else { 230 }])
+    });
+    std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+    img.save(path).unwrap();
+}
+
+/// KTH and Weizmann, when their folders are present, run end to end: the loaders, the deep hierarchy,
+/// the splits (KTH: the standard one and four drawn with the seed; Weizmann: one per person) and the
+/// results file with its summary row. The frames are tiny synthetic squares moving right ("boxing",
+/// "bend") or down ("walking", "jack"), written in a temporary folder.
+#[test]
+fn kth_and_weizmann_protocols_run_on_installed_folders() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path().join("datasets");
+    for person in [1u32, 2, 3, 4, 11, 12] {
+        for (action, dx, dy) in [("boxing", 2, 0), ("walking", 0, 2)] {
+            for f in 0..6u32 {
+                let path = root.join(format!(
+                    "kth/person{person:02}_{action}_d1/{:04}.png",
+                    f + 1
+                ));
+                square_png(&path, 24, 18, 2 + dx * f, 2 + dy * f);
+            }
+        }
+    }
+    for person in ["daria", "ido", "lena"] {
+        for (action, dx, dy) in [("bend", 2, 0), ("jack", 0, 2)] {
+            for f in 0..6u32 {
+                let path = root.join(format!("weizmann/{person}_{action}/{:04}.png", f + 1));
+                // Weizmann masks are white on black.
+                let img = image::GrayImage::from_fn(24, 18, |px, py| {
+                    let (x, y) = (2 + dx * f, 2 + dy * f);
+                    let inside = px >= x && px < x + 4 && py >= y && py < y + 4;
+                    image::Luma([if inside { 255 } else { 0 }])
+                });
+                std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+                img.save(&path).unwrap();
+            }
+        }
+    }
+    let out = dir.path().join("results");
+    for id in ["kth", "weizmann-loso"] {
+        run_ok(
+            bench_eval()
+                .args(["run", id, "--quick", "--seed", "3"])
+                .args([
+                    "--datasets".as_ref(),
+                    root.as_os_str(),
+                    "--out".as_ref(),
+                    out.as_os_str(),
+                ]),
+        );
+    }
+    let kth = std::fs::read_to_string(out.join("kth.md")).unwrap();
+    assert!(kth.contains("Mean accuracy over the 5 splits"), "{kth}");
+    // Squares moving right against squares moving down: the motion pathway tells them apart.
+    let mean: f64 = kth
+        .split("Mean accuracy over the 5 splits ")
+        .nth(1)
+        .and_then(|rest| rest.split('%').next())
+        .and_then(|v| v.parse().ok())
+        .expect("a mean accuracy");
+    assert!(mean >= 75.0, "{kth}");
+    assert!(
+        kth.contains("trial 1: the standard split (persons 2, 3 test)"),
+        "{kth}"
+    );
+    for trial in 2..=5 {
+        assert!(kth.contains(&format!("trial {trial}: persons ")), "{kth}");
+    }
+    let weizmann = std::fs::read_to_string(out.join("weizmann-loso.md")).unwrap();
+    assert!(
+        weizmann.contains("Mean accuracy over the 3 splits"),
+        "{weizmann}"
+    );
+    let summary = std::fs::read_to_string(out.join("kth.summary.json")).unwrap();
+    assert!(
+        summary.contains("KTH (real, extracted frames)"),
+        "{summary}"
+    );
+}

@@ -38,7 +38,8 @@ pub const SILHOUETTES_TITLE: &str =
 pub const WEIZMANN_TITLE: &str =
     "Deep self-organization on Weizmann, leave one person out (Section 5)";
 /// One line on `kth`.
-pub const KTH_TITLE: &str = "Deep self-organization on KTH, 16 persons train, 9 test (Section 5)";
+pub const KTH_TITLE: &str =
+    "Deep self-organization on KTH, 16 persons train, 9 test, 5 trials (Section 5)";
 
 /// One 28-frame skeleton clip.
 #[derive(Debug, Clone)]
@@ -614,9 +615,12 @@ pub fn run_kth(ctx: &Context) -> Result<Outcome> {
         ..protocol_config(ctx)
     };
     let (frames, labels, subjects, classes) = image_clips(&data, &config, 1.0 / 255.0, true);
-    let test: Vec<bool> = subjects
-        .iter()
-        .map(|s| kth::TEST_PERSONS.contains(s))
+    let splits: Vec<(String, Vec<bool>)> = kth_trials(&subjects, ctx.seed)
+        .into_iter()
+        .map(|(name, test_persons)| {
+            let test = subjects.iter().map(|s| test_persons.contains(s)).collect();
+            (name, test)
+        })
         .collect();
     image_protocol(
         ctx,
@@ -627,9 +631,59 @@ pub fn run_kth(ctx: &Context) -> Result<Outcome> {
         &frames,
         &labels,
         &classes,
-        &[("standard split (persons 2, 3, 5-10, 22 test)".into(), test)],
+        &splits,
         "KTH (real, extracted frames)",
     )
+}
+
+/// The five KTH trials: the standard split of Schuldt et al. (persons [`kth::TEST_PERSONS`] test) and
+/// four more of the same size (9 of 25 persons, scaled to the persons present) drawn with the seed. With
+/// fewer persons installed than the standard split needs, all five are drawn. Each trial is (name, test
+/// persons, sorted).
+pub fn kth_trials(subjects: &[u32], seed: u64) -> Vec<(String, Vec<u32>)> {
+    use rand::seq::SliceRandom;
+    use rand::SeedableRng;
+    let mut persons = subjects.to_vec();
+    persons.sort_unstable();
+    persons.dedup();
+    if persons.len() < 2 {
+        return Vec::new();
+    }
+    let size = ((persons.len() * 9) as f64 / 25.0).round() as usize;
+    let size = size.clamp(1, persons.len() - 1);
+    let standard: Vec<u32> = persons
+        .iter()
+        .copied()
+        .filter(|p| kth::TEST_PERSONS.contains(p))
+        .collect();
+    let mut trials = Vec::new();
+    if !standard.is_empty() && standard.len() < persons.len() {
+        let names: Vec<String> = standard.iter().map(u32::to_string).collect();
+        trials.push((
+            format!(
+                "trial 1: the standard split (persons {} test)",
+                names.join(", ")
+            ),
+            standard,
+        ));
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x6b74_685f_7472_6961);
+    while trials.len() < 5 {
+        let mut order = persons.clone();
+        order.shuffle(&mut rng);
+        let mut test = order[..size].to_vec();
+        test.sort_unstable();
+        let names: Vec<String> = test.iter().map(u32::to_string).collect();
+        trials.push((
+            format!(
+                "trial {}: persons {} test (drawn with the seed)",
+                trials.len() + 1,
+                names.join(", ")
+            ),
+            test,
+        ));
+    }
+    trials
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -645,6 +699,11 @@ fn image_protocol(
     splits: &[(String, Vec<bool>)],
     data: &str,
 ) -> Result<Outcome> {
+    if splits.is_empty() {
+        anyhow::bail!(
+            "{id}: {data} needs sequences of at least two persons to split train from test"
+        );
+    }
     let mut table = Vec::new();
     let mut accs = Vec::new();
     let mut metrics = Vec::new();
@@ -663,7 +722,7 @@ fn image_protocol(
     let mean = accs.iter().sum::<f64>() / accs.len().max(1) as f64;
     let md = format!(
         "# {id}: {title}\n\nCommand: `{}`. Seed {}.\n\nData: {data}; {} sequences, {} classes, the first \
-         {CLIP_FRAMES} frames of each, resized to {} x {}.\n\nMean accuracy {:.1}% (the chapter: {chapter}).\n\n{}\n\
+         {CLIP_FRAMES} frames of each, resized to {} x {}.\n\nMean accuracy over the {} splits {:.1}% (the chapter: {chapter}).\n\n{}\n\
          ## Architecture\n\n```toml\n{}```\n",
         ctx.command(id),
         ctx.seed,
@@ -671,6 +730,7 @@ fn image_protocol(
         classes.len(),
         config.width,
         config.height,
+        splits.len(),
         100.0 * mean,
         markdown_table(&["split", "train", "test", "accuracy", "fit s"], &table),
         config_text(config)
