@@ -360,3 +360,41 @@ fn every_configuration_rule_has_its_error() {
     assert_eq!(parsed.sts_dim().unwrap(), 6 * 8 + 7 * 10);
     assert!(DeepModel::new(c).is_err());
 }
+
+#[test]
+fn learning_the_sts_only_leaves_the_patch_layers_frozen() {
+    let config = small_config();
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let mut model = DeepModel::new(config.clone()).unwrap();
+    assert!(model
+        .learn_sequence_sts_only(clip(0, &mut rng).view(), Some(0))
+        .is_err());
+    model
+        .learn_sequence(clip(0, &mut rng).view(), Some(0))
+        .unwrap();
+    let before: Vec<_> = [false, true]
+        .iter()
+        .flat_map(|&m| (0..config.pathway(m).len()).map(move |l| (m, l)))
+        .map(|(m, l)| model.layer(m, l).unwrap().weights().to_owned())
+        .collect();
+    let probe = clip(1, &mut rng);
+    let features = model.features(probe.view()).unwrap();
+    let sts_before = model.sts().unwrap().node_count();
+    let mut inserted = 0;
+    for _ in 0..3 {
+        let step = model
+            .learn_sequence_sts_only(clip(1, &mut rng).view(), Some(1))
+            .unwrap();
+        inserted += step.sts_inserted;
+        assert_eq!(step.sts_removed, 0);
+    }
+    let after: Vec<_> = [false, true]
+        .iter()
+        .flat_map(|&m| (0..config.pathway(m).len()).map(move |l| (m, l)))
+        .map(|(m, l)| model.layer(m, l).unwrap().weights().to_owned())
+        .collect();
+    assert_eq!(before, after);
+    assert_eq!(model.features(probe.view()).unwrap(), features);
+    assert_eq!(model.sts().unwrap().node_count(), sts_before + inserted);
+    assert_eq!(model.sequences_learned(), 4);
+}

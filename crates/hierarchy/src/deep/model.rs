@@ -75,6 +75,8 @@ pub struct LearnStep {
     pub sts_nodes: usize,
     /// STS nodes inserted during the step.
     pub sts_inserted: usize,
+    /// STS nodes removed by pruning during the step (node ids above a removed one moved down).
+    pub sts_removed: usize,
 }
 
 /// Node counts of every network.
@@ -479,11 +481,37 @@ impl DeepModel {
         frames: ArrayView3<'_, f64>,
         label: Option<u32>,
     ) -> DeepResult<LearnStep> {
+        self.learn(frames, label, true)
+    }
+
+    /// Like [`Self::learn_sequence`], but the patch layers stay as they are (frozen): only the STS layer
+    /// learns the sequence's pooled features and counts `label`. The patch layers must exist (learn at
+    /// least one sequence with [`Self::learn_sequence`] first), else [`DeepDataError::Untrained`].
+    pub fn learn_sequence_sts_only(
+        &mut self,
+        frames: ArrayView3<'_, f64>,
+        label: Option<u32>,
+    ) -> DeepResult<LearnStep> {
+        self.learn(frames, label, false)
+    }
+
+    fn learn(
+        &mut self,
+        frames: ArrayView3<'_, f64>,
+        label: Option<u32>,
+        train_patches: bool,
+    ) -> DeepResult<LearnStep> {
         self.check_frames(frames)?;
+        if !train_patches && self.pose.iter().chain(&self.motion).any(Option::is_none) {
+            return Err(DeepDataError::Untrained.into());
+        }
         let mut rng = ChaCha8Rng::seed_from_u64(self.config.seed);
         rng.set_stream(self.sequences_learned);
         let count = frames.len_of(Axis(0)) - 1;
         for motion in [false, true] {
+            if !train_patches {
+                break;
+            }
             let shapes = self.config.shapes(motion)?;
             let layer_configs = self.config.pathway(motion).to_vec();
             let mut maps = base_maps(frames, motion);
@@ -516,15 +544,19 @@ impl DeepModel {
             )?);
         }
         let mut inserted = 0;
+        let mut removed = 0;
         if let Some(sts) = self.sts.as_mut() {
             for _ in 0..self.config.sts.incremental_epochs {
-                inserted += learn_sts(sts, inputs.view(), label)?;
+                let (i, r) = learn_sts(sts, inputs.view(), label)?;
+                inserted += i;
+                removed += r;
             }
         }
         self.sequences_learned += 1;
         Ok(LearnStep {
             sts_nodes: self.sts.as_ref().map_or(0, GrowingNetwork::node_count),
             sts_inserted: inserted,
+            sts_removed: removed,
         })
     }
 
@@ -687,14 +719,16 @@ impl DeepModel {
     }
 }
 
-/// One pass of the STS network over a sequence's inputs (context reset first); returns insertions.
+/// One pass of the STS network over a sequence's inputs (context reset first); returns insertions and
+/// removals.
 fn learn_sts(
     sts: &mut Network,
     inputs: ArrayView2<'_, f64>,
     label: Option<u32>,
-) -> DeepResult<usize> {
+) -> DeepResult<(usize, usize)> {
     sts.reset_context();
     let mut inserted = 0;
+    let mut removed = 0;
     for row in inputs.rows() {
         let x = row.to_vec();
         let step = sts
@@ -704,8 +738,9 @@ fn learn_sts(
                 source,
             })?;
         inserted += usize::from(step.inserted.is_some());
+        removed += step.removed_nodes;
     }
-    Ok(inserted)
+    Ok((inserted, removed))
 }
 
 #[derive(Serialize, Deserialize)]
