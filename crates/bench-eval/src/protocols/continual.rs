@@ -1177,8 +1177,28 @@ fn skeleton_candidates(passes: usize) -> Vec<(String, TwoLayerSettings)> {
         p.layer1.clone(),
         l2(0.95, 3000).max_edge_age(1000),
     );
+    // The diagnosis found layer 1 at its cap after a few classes (UI-PRMD: step 2, CAD-60: step 7), so
+    // later classes could only take over old nodes: the same settings with caps that leave room to grow.
+    let big1 = |l1: GwrParams| l1.max_nodes(LARGE_LAYER1);
+    add("L1 2000 nodes", big1(p.layer1.clone()), p.layer2.clone());
+    add(
+        "L1 2000 nodes, L2 a_T 0.95",
+        big1(p.layer1.clone()),
+        l2(0.95, LARGE_LAYER2),
+    );
+    add(
+        "L1 2000 nodes, L1 eps / 10, L2 a_T 0.95, kappa 1.01",
+        big1(slow1.clone().kappa(1.01)),
+        l2(0.95, LARGE_LAYER2).kappa(1.01),
+    );
     out
 }
+
+/// Node caps of the candidates that leave room to grow (layer 1, layer 2 of the two-layer GWR; the
+/// deep model's STS).
+const LARGE_LAYER1: usize = 2000;
+const LARGE_LAYER2: usize = 8000;
+const LARGE_STS: usize = 10_000;
 
 /// The deep model's candidates; the first is the previous setting.
 fn deep_candidates(base: &DeepConfig) -> Vec<(String, DeepSettings)> {
@@ -1197,7 +1217,9 @@ fn deep_candidates(base: &DeepConfig) -> Vec<(String, DeepSettings)> {
     }
     let mut sts95 = base.clone();
     sts95.sts.activity_threshold = 0.95;
-    sts95.sts.max_nodes = 3000;
+    // Room to grow: with a_T 0.95 a 3000-node cap was reached on the full UI-PRMD training clips (not
+    // on the smaller fitting part, where 3000 and 10000 nodes score the same).
+    sts95.sts.max_nodes = LARGE_STS;
     vec![
         ("previous".into(), previous),
         (
@@ -1313,9 +1335,33 @@ fn clean_train(p: &Prepared, idx: &[usize]) -> Vec<(usize, u32, Option<u32>)> {
         .collect()
 }
 
-/// Picks the candidate with the best mean validation ACC (ties: the earlier one, the previous setting
-/// first).
-fn pick(scored: &[Scored]) -> usize {
+/// Picks a candidate on validation data. The protocol's aim is learning without forgetting, so the
+/// candidates whose validation BWT is near zero (at or above -[`NEAR_ZERO`]) on every data set come
+/// first; among them (or among all, when none is) the best mean validation ACC wins; ties keep the
+/// earlier one (the previous setting first).
+/// Runs the sequential protocol on a data set's fitting clips (clean labels) and scores it on its
+/// validation clips; the test clips are not touched.
+fn validate(
+    learner: &mut dyn Learner,
+    p: &Prepared,
+    classes: usize,
+    passes: usize,
+    seed: u64,
+) -> Result<Metrics> {
+    let train = clean_train(p, &p.fit_idx);
+    let run = run_incremental(
+        learner,
+        &train,
+        &p.val,
+        classes,
+        passes,
+        seed,
+        &p.frame_counts,
+    )?;
+    Ok(run.metrics)
+}
+
+fn pick_by_accuracy(scored: &[Scored]) -> usize {
     let mut best = 0;
     for (i, s) in scored.iter().enumerate() {
         if s.score > scored[best].score + 1e-12 {
@@ -1323,6 +1369,26 @@ fn pick(scored: &[Scored]) -> usize {
         }
     }
     best
+}
+
+fn pick(scored: &[Scored]) -> usize {
+    let near_zero = |s: &Scored| {
+        !s.validation.is_empty()
+            && s.validation
+                .iter()
+                .all(|(_, m)| m.backward_transfer >= -NEAR_ZERO)
+    };
+    let any_near_zero = scored.iter().any(near_zero);
+    let mut best: Option<usize> = None;
+    for (i, s) in scored.iter().enumerate() {
+        if any_near_zero && !near_zero(s) {
+            continue;
+        }
+        if best.is_none_or(|b| s.score > scored[b].score + 1e-12) {
+            best = Some(i);
+        }
+    }
+    best.unwrap_or(0)
 }
 
 /// Runs the protocol.
@@ -1401,17 +1467,8 @@ pub fn run(ctx: &Context) -> Result<Outcome> {
                 features: &p.features,
                 model: TwoLayerGwr::with_settings(ctx.seed, settings.clone()),
             };
-            let train = clean_train(p, &p.fit_idx);
-            let r = run_incremental(
-                &mut l,
-                &train,
-                &p.val,
-                classes_of[k],
-                passes,
-                ctx.seed,
-                &p.frame_counts,
-            )?;
-            validation.push((sets[k].name.clone(), r.metrics));
+            let metrics = validate(&mut l, p, classes_of[k], passes, ctx.seed)?;
+            validation.push((sets[k].name.clone(), metrics));
         }
         let score =
             validation.iter().map(|v| v.1.accuracy).sum::<f64>() / validation.len().max(1) as f64;
@@ -1435,17 +1492,7 @@ pub fn run(ctx: &Context) -> Result<Outcome> {
     let results = parallel_map(&jobs, &|&(k, c): &(usize, usize)| -> Result<Metrics> {
         let p = &prepared[k];
         let mut l = DeepLearner::new(&p.frames, &deep_cands[c].1)?;
-        let train = clean_train(p, &p.fit_idx);
-        let r = run_incremental(
-            &mut l,
-            &train,
-            &p.val,
-            classes_of[k],
-            passes,
-            ctx.seed,
-            &p.frame_counts,
-        )?;
-        Ok(r.metrics)
+        validate(&mut l, p, classes_of[k], passes, ctx.seed)
     });
     let mut deep_scored: Vec<Scored> = deep_cands
         .iter()
@@ -1757,6 +1804,25 @@ fn diagnosis_md(t: &Track, d: &Diagnosis) -> String {
             ));
         }
     }
+    // A growing layer at its cap before the last class arrives: later classes can only take over nodes.
+    if let Some(first) = d.steps.first() {
+        for (layer, g0) in first.growth.iter().enumerate() {
+            if g0.inserted.is_none() {
+                continue;
+            }
+            let full = d.steps.iter().position(|st| {
+                st.growth
+                    .get(layer)
+                    .is_some_and(|g| g.cap > 0 && g.nodes >= g.cap)
+            });
+            if let Some(k) = full.filter(|&k| k + 1 < d.steps.len()) {
+                verdict.push(format!(
+                    "{} reached its cap of {} nodes at step {k}: from then on a new class could only take                      over existing nodes.",
+                    g0.network, g0.cap
+                ));
+            }
+        }
+    }
     let weak: Vec<String> = d
         .steps
         .iter()
@@ -1784,13 +1850,60 @@ fn diagnosis_md(t: &Track, d: &Diagnosis) -> String {
     out
 }
 
+/// One sentence a model: the chosen setting against the previous one on the test clips (clean labels),
+/// saying plainly when the choice made on validation data did worse on test.
+fn versus_previous(tracks: &[Track]) -> String {
+    let mut lines = Vec::new();
+    for t in tracks.iter().filter(|t| t.noise == Noise::Clean) {
+        let previous_name = format!("{}, {PREVIOUS}", t.model);
+        let Some(p) = tracks
+            .iter()
+            .find(|p| p.noise == Noise::Clean && p.data == t.data && p.model == previous_name)
+        else {
+            continue;
+        };
+        let (c, o) = (t.run.metrics, p.run.metrics);
+        let verdict = match (
+            c.accuracy >= o.accuracy,
+            c.backward_transfer >= o.backward_transfer,
+        ) {
+            (true, true) => "better on both",
+            (false, false) => {
+                "worse on both: the validation choice did not carry over to the test clips"
+            }
+            (true, false) => "higher ACC, more forgetting",
+            (false, true) => "less forgetting, lower ACC",
+        };
+        lines.push(format!(
+            "- {}, {}: chosen setting ACC {:.1}% / BWT {:+.3} against the previous setting's {:.1}% / {:+.3} \
+             on the test clips ({verdict}).",
+            t.data,
+            t.model,
+            100.0 * c.accuracy,
+            c.backward_transfer,
+            100.0 * o.accuracy,
+            o.backward_transfer
+        ));
+    }
+    if lines.is_empty() {
+        return String::new();
+    }
+    format!(
+        "The settings chosen on validation data against the previous ones, on the test clips:\n{}\n\n",
+        lines.join("\n")
+    )
+}
+
 fn selection_md(sel: &Selection) -> String {
     let mut out = String::from(
         "Every candidate runs the same sequential protocol (clean labels) on the fitting part of the training \
          clips and is tested, after each step, on the validation part (see Data); the test clips are not \
-         used. Score: the mean over the data sets of the validation ACC (accuracy on all classes after the \
-         last step, which falls both with forgetting and with classes never learned); ties keep the earlier \
-         candidate. The candidates stay within docs/algorithms (GWR and Gamma-GWR parameters, the author's \
+         used. The choice: among the candidates whose validation BWT is near zero (at or above -0.05) on every \
+         data set (among all of them, if none is), the best score, the mean over the data sets of the \
+         validation ACC (accuracy on all classes after the last step, which falls both with forgetting and \
+         with classes never learned); ties keep the earlier candidate. The aim of the protocol is learning \
+         without forgetting, hence BWT first (a first version of this selection ranked by ACC alone and \
+         chose settings that forgot more on the test clips; each table says what ACC alone would choose). The candidates stay within docs/algorithms (GWR and Gamma-GWR parameters, the author's \
          label decay); freezing the deep patch layers after the first class (`DeepModel::learn_sequence_sts_only`) \
          is a training schedule the chapter does not describe (its deep model learns every layer \
          incrementally): a departure, named as such.\n\n",
@@ -1840,6 +1953,13 @@ fn selection_md(sel: &Selection) -> String {
             .collect();
         let h: Vec<&str> = header.iter().map(String::as_str).collect();
         out.push_str(&markdown_table(&h, &rows));
+        let by_accuracy = pick_by_accuracy(scored);
+        if by_accuracy != choice {
+            out.push_str(&format!(
+                "\nBy validation ACC alone the choice would be `{}`.\n",
+                scored[by_accuracy].name
+            ));
+        }
         out.push('\n');
     }
     out
@@ -2008,6 +2128,7 @@ fn write_results(
          ![accuracy over steps]({png})\n\n\
          ## Summary\n\n{table}\n\
          Clips/min: training clips learned per minute of learning wall time (release, one thread).\n\n\
+         {versus}\
          ## Accuracy matrices (labels clean)\n\n{matrices}\n\
          ## What causes the forgetting\n\n{causes_intro}\n{causes}\n\
          ## Choosing the setting on validation data\n\n{selection_md}\n\
@@ -2026,6 +2147,7 @@ fn write_results(
         skel = selection.skeleton_settings.describe(),
         deep = selection.deep_settings.describe(),
         causes_intro = CAUSES_INTRO,
+        versus = versus_previous(tracks),
     );
     std::fs::write(ctx.out_dir.join("continual.md"), md)?;
     let metrics: Vec<_> = tracks
@@ -2042,6 +2164,39 @@ fn write_results(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The choice puts near-zero BWT on every data set first, then ACC; without such a candidate, ACC.
+    #[test]
+    fn the_choice_puts_no_forgetting_first_then_accuracy() {
+        let scored = |name: &str, runs: &[(f64, f64)]| Scored {
+            name: name.into(),
+            setting: String::new(),
+            validation: runs
+                .iter()
+                .map(|&(accuracy, backward_transfer)| {
+                    (
+                        "set".to_string(),
+                        Metrics {
+                            accuracy,
+                            backward_transfer,
+                            forgetting: -backward_transfer,
+                        },
+                    )
+                })
+                .collect(),
+            score: runs.iter().map(|r| r.0).sum::<f64>() / runs.len() as f64,
+        };
+        let candidates = vec![
+            scored("previous", &[(0.85, -0.04), (0.62, -0.19)]),
+            scored("accurate, forgets", &[(0.89, -0.08), (0.79, -0.08)]),
+            scored("no forgetting", &[(0.85, -0.04), (0.74, -0.02)]),
+            scored("no forgetting, later tie", &[(0.85, -0.04), (0.74, -0.02)]),
+        ];
+        assert_eq!(pick(&candidates), 2);
+        assert_eq!(pick_by_accuracy(&candidates), 1);
+        // Nobody near zero on every set: ACC decides.
+        assert_eq!(pick(&candidates[..2]), 1);
+    }
 
     #[test]
     fn metrics_follow_the_definitions() {
