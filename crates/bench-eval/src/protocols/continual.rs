@@ -1816,9 +1816,14 @@ fn diagnosis_md(t: &Track, d: &Diagnosis) -> String {
                     .is_some_and(|g| g.cap > 0 && g.nodes >= g.cap)
             });
             if let Some(k) = full.filter(|&k| k + 1 < d.steps.len()) {
+                let mut name = g0.network.clone();
+                if let Some(first) = name.get_mut(..1) {
+                    first.make_ascii_uppercase();
+                }
                 verdict.push(format!(
-                    "{} reached its cap of {} nodes at step {k}: from then on a new class could only take                      over existing nodes.",
-                    g0.network, g0.cap
+                    "{name} reached its cap of {} nodes at step {k}: from then on a new class could \
+                     only take over existing nodes.",
+                    g0.cap
                 ));
             }
         }
@@ -1867,13 +1872,18 @@ fn versus_previous(tracks: &[Track]) -> String {
             c.accuracy >= o.accuracy,
             c.backward_transfer >= o.backward_transfer,
         ) {
-            (true, true) => "better on both",
+            (true, true) => "better or equal on both",
             (false, false) => {
-                "worse on both: the validation choice did not carry over to the test clips"
+                "lower on both: here the validation choice did not carry over to the test clips"
             }
             (true, false) => "higher ACC, more forgetting",
             (false, true) => "less forgetting, lower ACC",
         };
+        let verdict = format!(
+            "ACC {:+.1} points, BWT {:+.3}: {verdict}",
+            100.0 * (c.accuracy - o.accuracy),
+            c.backward_transfer - o.backward_transfer
+        );
         lines.push(format!(
             "- {}, {}: chosen setting ACC {:.1}% / BWT {:+.3} against the previous setting's {:.1}% / {:+.3} \
              on the test clips ({verdict}).",
