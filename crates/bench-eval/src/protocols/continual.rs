@@ -1531,6 +1531,18 @@ pub fn run(ctx: &Context) -> Result<Outcome> {
                 .map(|(&i, g)| (i, p.labels[i], *g))
                 .collect();
             ctx.say(format!("{} {}", set.name, noise.name()));
+            // Every model learns the same training clips in the same order and is tested on the test clips.
+            let test_run = |learner: &mut dyn Learner| {
+                run_incremental(
+                    learner,
+                    &train,
+                    &p.test,
+                    classes,
+                    passes,
+                    ctx.seed,
+                    &p.frame_counts,
+                )
+            };
             let mut variants = vec![(GROWING.to_string(), skel_settings.clone())];
             if noise == Noise::Clean && skel_choice != 0 {
                 variants.push((format!("{GROWING}, {PREVIOUS}"), skel_cands[0].1.clone()));
@@ -1540,15 +1552,7 @@ pub fn run(ctx: &Context) -> Result<Outcome> {
                     features: &p.features,
                     model: TwoLayerGwr::with_settings(ctx.seed, settings),
                 };
-                let run = run_incremental(
-                    &mut growing,
-                    &train,
-                    &p.test,
-                    classes,
-                    passes,
-                    ctx.seed,
-                    &p.frame_counts,
-                )?;
+                let run = test_run(&mut growing)?;
                 tracks.push(Track {
                     data: format!("{} skeletons", set.name),
                     model,
@@ -1561,15 +1565,7 @@ pub fn run(ctx: &Context) -> Result<Outcome> {
                 model: Softmax::new(p.features[0].ncols(), 0.5, 0.0),
                 epochs: 2,
             };
-            let run = run_incremental(
-                &mut soft,
-                &train,
-                &p.test,
-                classes,
-                passes,
-                ctx.seed,
-                &p.frame_counts,
-            )?;
+            let run = test_run(&mut soft)?;
             tracks.push(Track {
                 data: format!("{} skeletons", set.name),
                 model: "softmax (SGD)".into(),
@@ -1585,15 +1581,7 @@ pub fn run(ctx: &Context) -> Result<Outcome> {
             }
             for (model, settings) in variants {
                 let mut deep = DeepLearner::new(&p.frames, &settings)?;
-                let run = run_incremental(
-                    &mut deep,
-                    &train,
-                    &p.test,
-                    classes,
-                    passes,
-                    ctx.seed,
-                    &p.frame_counts,
-                )?;
+                let run = test_run(&mut deep)?;
                 tracks.push(Track {
                     data: format!("{} silhouettes", set.name),
                     model,
@@ -1608,15 +1596,7 @@ pub fn run(ctx: &Context) -> Result<Outcome> {
                     model: Softmax::new(1, 0.5, 0.0),
                     epochs: 2,
                 };
-                let run = run_incremental(
-                    &mut ds,
-                    &train,
-                    &p.test,
-                    classes,
-                    passes,
-                    ctx.seed,
-                    &p.frame_counts,
-                )?;
+                let run = test_run(&mut ds)?;
                 tracks.push(Track {
                     data: format!("{} silhouettes", set.name),
                     model: "softmax (SGD) on deep features".into(),
