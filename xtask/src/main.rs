@@ -245,12 +245,12 @@ fn perf(runs: usize, bench_dir: Option<PathBuf>) -> Result<()> {
             if !out.status.success() {
                 bail!("{} failed: {}", w.id, String::from_utf8_lossy(&out.stderr));
             }
-            let text = String::from_utf8_lossy(&out.stdout).to_string();
+            let summary: serde_json::Value = serde_json::from_slice(&out.stdout)
+                .with_context(|| format!("{}: bench-eval train did not print its JSON summary", w.id))?;
             let field = |name: &str| -> f64 {
-                text.lines()
-                    .find(|l| l.trim_start().starts_with(&format!("\"{name}\":")))
-                    .and_then(|l| l.split(':').nth(1))
-                    .map(|v| v.trim().trim_end_matches(',').parse().unwrap_or(f64::NAN))
+                summary
+                    .get(name)
+                    .and_then(serde_json::Value::as_f64)
                     .unwrap_or(f64::NAN)
             };
             let r = (

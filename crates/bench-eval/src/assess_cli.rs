@@ -20,10 +20,11 @@ use std::time::Instant;
 use anyhow::{anyhow, bail, Context as _, Result};
 use assess::{AssessmentModel, Assessor, FrameFeedback, JOINTS};
 use clap::Args;
-use features::{Layout, SkeletonSequence};
-use ndarray::Array2;
+use features::SkeletonSequence;
 use serde::Serialize;
 use serde_json::json;
+
+use datasets::generic_csv::Header;
 
 use crate::protocols::assessment::{load_ui_prmd, protocol_params, synthetic_data, AssessmentData};
 
@@ -105,9 +106,9 @@ fn load(cmd: &AssessTrainCmd) -> Result<AssessmentData> {
             let root = cmd
                 .datasets
                 .clone()
-                .or_else(crate::datasets::dataset_root)
+                .or_else(datasets::dataset_root)
                 .ok_or_else(|| anyhow!("UI-PRMD: set SOM_DATASETS or pass --datasets"))?;
-            load_ui_prmd(&root.join("ui-prmd"))
+            load_ui_prmd(&datasets::DatasetId::UiPrmd.dir(&root))
         }
         "synthetic" => synthetic_data(cmd.seed, 5),
         other => bail!("--dataset: expected ui-prmd or synthetic, got '{other}'"),
@@ -243,84 +244,6 @@ pub fn write_skeleton_csv<W: Write>(
     Ok(())
 }
 
-/// The columns of a skeleton CSV header: the layout and, for each joint and coordinate, its column.
-#[derive(Debug, Clone)]
-pub struct CsvHeader {
-    /// The layout the joint names belong to.
-    pub layout: Layout,
-    /// `columns[3 * joint + c]` is the column of coordinate c of the joint.
-    pub columns: Vec<usize>,
-    /// Number of columns.
-    pub width: usize,
-}
-
-/// Parses a skeleton CSV header line.
-pub fn parse_header(line: &str) -> Result<CsvHeader> {
-    let fields: Vec<&str> = line.trim().split(',').map(str::trim).collect();
-    let lead = ["sequence", "subject", "label", "frame"];
-    if fields.len() < 4 || fields[..4] != lead {
-        bail!(
-            "header must start with sequence,subject,label,frame; got '{}'",
-            line.trim()
-        );
-    }
-    let joint_columns = fields.len() - 4;
-    for layout in Layout::ALL {
-        if layout.joint_count() * 3 != joint_columns {
-            continue;
-        }
-        let mut columns = Vec::with_capacity(joint_columns);
-        let mut ok = true;
-        'joints: for name in layout.names() {
-            for axis in ["x", "y", "z"] {
-                let key = format!("{name}.{axis}");
-                match fields.iter().position(|f| *f == key) {
-                    Some(c) => columns.push(c),
-                    None => {
-                        ok = false;
-                        break 'joints;
-                    }
-                }
-            }
-        }
-        if ok {
-            return Ok(CsvHeader {
-                layout,
-                columns,
-                width: fields.len(),
-            });
-        }
-    }
-    bail!(
-        "the {} joint columns of the header do not name the joints of any known layout ({})",
-        joint_columns,
-        Layout::ALL.map(|l| l.name()).join(", ")
-    )
-}
-
-/// One parsed row: sequence id and the frame `(joints, 3)`.
-pub fn parse_row(header: &CsvHeader, line: &str) -> Result<(String, Array2<f64>)> {
-    let fields: Vec<&str> = line.trim().split(',').map(str::trim).collect();
-    if fields.len() != header.width {
-        bail!("expected {} fields, got {}", header.width, fields.len());
-    }
-    let joints = header.layout.joint_count();
-    let mut frame = Array2::zeros((joints, 3));
-    for j in 0..joints {
-        for c in 0..3 {
-            let col = header.columns[3 * j + c];
-            let v: f64 = fields[col]
-                .parse()
-                .map_err(|_| anyhow!("column {}: '{}' is not a number", col + 1, fields[col]))?;
-            if !v.is_finite() {
-                bail!("column {}: {v} is not finite", col + 1);
-            }
-            frame[[j, c]] = v;
-        }
-    }
-    Ok((fields[0].to_string(), frame))
-}
-
 #[derive(Serialize)]
 struct JointLine<'a> {
     joint: &'a str,
@@ -449,7 +372,8 @@ pub fn run_assess<R: BufRead, W: Write>(cmd: &AssessCmd, input: R, out: &mut W) 
     let json_out = live || cmd.json;
     let threshold = model.thresholds().threshold();
     let unit = model.unit().to_string();
-    let mut header: Option<CsvHeader> = None;
+    let source = if live { "standard input" } else { cmd.input.as_str() };
+    let mut header: Option<Header> = None;
     let mut assessor: Option<Assessor<'_>> = None;
     let mut current = String::new();
     let mut flagged_frames = 0usize;
@@ -476,14 +400,11 @@ pub fn run_assess<R: BufRead, W: Write>(cmd: &AssessCmd, input: R, out: &mut W) 
         }
         let start = Instant::now();
         let Some(h) = &header else {
-            header = Some(
-                parse_header(&line)
-                    .with_context(|| format!("{}: line {line_number}", cmd.input))?,
-            );
+            header = Some(Header::parse(&line, line_number, source, None)?);
             continue;
         };
-        let (sequence, frame) = match parse_row(h, &line) {
-            Ok(row) => row,
+        let (sequence, frame) = match h.row(&line, line_number, source) {
+            Ok(row) => (row.sequence, row.positions),
             Err(e) if live => {
                 writeln!(
                     out,
@@ -493,7 +414,7 @@ pub fn run_assess<R: BufRead, W: Write>(cmd: &AssessCmd, input: R, out: &mut W) 
                 out.flush()?;
                 continue;
             }
-            Err(e) => return Err(e.context(format!("{}: line {line_number}", cmd.input))),
+            Err(e) => return Err(e.into()),
         };
         if sequence != current || assessor.is_none() {
             finish(out, &current, flagged_frames)?;
@@ -569,9 +490,10 @@ pub fn run_assess_stdio(cmd: &AssessCmd) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use features::Layout;
 
     #[test]
-    fn header_recognises_layouts_in_any_order_and_rejects_others() {
+    fn rows_are_read_through_the_generic_csv_header_in_any_column_order() {
         let mut names: Vec<String> = Vec::new();
         for n in Layout::UiPrmd.names() {
             for a in ["z", "x", "y"] {
@@ -579,22 +501,20 @@ mod tests {
             }
         }
         let line = format!("sequence,subject,label,frame,{}", names.join(","));
-        let h = parse_header(&line).unwrap();
+        let h = Header::parse(&line, 1, "t.csv", None).unwrap();
         assert_eq!(h.layout, Layout::UiPrmd);
-        assert_eq!(
-            h.columns[0], 5,
-            "waist.x is the second of its three columns"
-        );
-        assert!(parse_header("a,b,c").is_err());
-        assert!(parse_header("sequence,subject,label,frame,foo.x,foo.y,foo.z").is_err());
+        assert!(Header::parse("a,b,c", 1, "t.csv", None).is_err());
+        assert!(Header::parse("sequence,subject,label,frame,foo.x,foo.y,foo.z", 1, "t.csv", None).is_err());
         let mut row = vec!["s1".to_string(), "1".into(), "squat".into(), "0".into()];
         row.extend((0..66).map(|i| i.to_string()));
-        let (seq, frame) = parse_row(&h, &row.join(",")).unwrap();
-        assert_eq!(seq, "s1");
-        assert_eq!(frame[[0, 0]], 1.0);
-        assert_eq!(frame[[0, 2]], 0.0);
+        let parsed = h.row(&row.join(","), 2, "t.csv").unwrap();
+        assert_eq!(parsed.sequence, "s1");
+        // waist.x is the second of the waist's three columns (z, x, y).
+        assert_eq!(parsed.positions[[0, 0]], 1.0);
+        assert_eq!(parsed.positions[[0, 2]], 0.0);
         row[10] = "nan".into();
-        assert!(parse_row(&h, &row.join(",")).is_err());
-        assert!(parse_row(&h, "s1,1,squat").is_err());
+        let error = h.row(&row.join(","), 3, "t.csv").unwrap_err().to_string();
+        assert!(error.contains("t.csv line 3 column 11"), "{error}");
+        assert!(h.row("s1,1,squat", 4, "t.csv").is_err());
     }
 }

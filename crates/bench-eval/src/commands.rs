@@ -10,7 +10,7 @@ use rand_chacha::ChaCha8Rng;
 use serde_json::json;
 use som_core::{train, GrowingNetwork, Network, NetworkConfig, SequenceRef, TrainOptions};
 
-use crate::csv::{read_table, LabelColumn};
+use datasets::table::{read_table, LabelColumn};
 
 /// Arguments of `bench-eval train`.
 #[derive(Debug, Clone)]
@@ -209,7 +209,7 @@ pub fn run_predict(
     let net = load_model(model)?;
     let table = read_table(input, label_column)?;
     if table.data.ncols() != net.dim() {
-        bail!(crate::csv::CsvError::Dimension {
+        bail!(datasets::table::CsvError::Dimension {
             file: input.display().to_string(),
             line: 1 + table.had_header as usize,
             expected: net.dim(),

@@ -5,7 +5,7 @@ use std::process::ExitCode;
 
 use anyhow::{anyhow, Result};
 use bench_eval::commands::{run_inspect, run_predict, run_train, TrainArgs};
-use bench_eval::csv::LabelColumn;
+use datasets::table::LabelColumn;
 use bench_eval::protocols::{self, Context};
 use clap::{Args, Parser, Subcommand};
 use som_core::{ContextRule, EdgeAging, Init, NetworkConfig, NetworkKind, Pruning};
@@ -276,16 +276,13 @@ fn print_survey(root: Option<PathBuf>) -> Result<()> {
     let Some(root) = root else {
         println!("SOM_DATASETS is not set and no --dir was given: no real dataset is found.");
         println!("Protocols then run on embedded Iris and on the synthetic motion generator.");
-        for name in bench_eval::datasets::DATASET_NAMES {
-            println!(
-                "  {name:<14} missing; {}",
-                bench_eval::datasets::how_to_get(name)
-            );
+        for id in datasets::DatasetId::ALL {
+            println!("  {:<14} missing; {}", id.name(), id.how_to_get());
         }
         return Ok(());
     };
     println!("dataset root: {}", root.display());
-    for status in bench_eval::datasets::survey(&root) {
+    for status in datasets::survey(&root) {
         match (&status.counts, status.found) {
             (Some(c), _) => println!(
                 "  {:<14} found: {} sequences, {} frames, {} subjects, {} labels, {} skipped",
@@ -312,7 +309,7 @@ fn check_manifests(root: Option<PathBuf>) -> Result<()> {
     let root = root.ok_or_else(|| {
         anyhow!("SOM_DATASETS is not set and no --dir was given: nothing to check")
     })?;
-    let reports = bench_eval::datasets::manifest::verify_all(&root)?;
+    let reports = datasets::manifest::verify_all(&root)?;
     let mut bad = 0;
     for (name, report) in &reports {
         println!(
@@ -347,7 +344,7 @@ fn context(opts: &RunOpts) -> Context {
         datasets: opts
             .datasets
             .clone()
-            .or_else(|| std::env::var_os("SOM_DATASETS").map(PathBuf::from)),
+            .or_else(datasets::dataset_root),
         out_dir: opts.out.clone(),
         quick: opts.quick,
         seed: opts.seed,
@@ -390,7 +387,7 @@ fn run() -> Result<()> {
             run_predict(&model, &input, label_column, &mut lock)?;
         }
         Command::Datasets { dir, check } => {
-            let root = dir.or_else(|| std::env::var_os("SOM_DATASETS").map(PathBuf::from));
+            let root = dir.or_else(datasets::dataset_root);
             if check {
                 check_manifests(root)?;
             } else {

@@ -28,7 +28,6 @@
 //! endlessly looping animated GIF of at most [`GIF_MAX_FRAMES`] frames (longer sequences are subsampled
 //! evenly; the frame delay keeps real time).
 
-use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
@@ -42,10 +41,7 @@ use features::{Layout, SkeletonSequence};
 use image::{Rgb, RgbImage};
 use ndarray::{Array2, Axis};
 
-use crate::datasets::{
-    self, all_zero, cad60, display_path, find_files, ui_prmd, ImageSequence, LoadError, Sequence,
-    Units,
-};
+use datasets::{DatasetId, ImageSequence, Sequence, Units};
 
 /// The most frames an animated GIF gets; longer sequences are subsampled evenly.
 pub const GIF_MAX_FRAMES: usize = 60;
@@ -68,17 +64,18 @@ const FILLED_COLOUR: [u8; 3] = [190, 190, 190];
 /// Free pixels around the drawing.
 const MARGIN: f64 = 12.0;
 
-/// The dataset names `bench-eval render` knows (besides `csv:PATH`).
-pub const RENDER_DATASETS: [&str; 8] = [
-    "synthetic",
-    "cad60",
-    "ui-prmd",
-    "msr-action3d",
-    "utkinect",
-    "kinect-v2",
-    "weizmann",
-    "kth",
-];
+/// The dataset names `bench-eval render` knows (besides `csv:PATH`): `synthetic` and every dataset of
+/// [`DatasetId::ALL`] but Iris.
+pub fn render_datasets() -> Vec<&'static str> {
+    std::iter::once("synthetic")
+        .chain(
+            DatasetId::ALL
+                .into_iter()
+                .filter(|id| *id != DatasetId::Iris)
+                .map(DatasetId::name),
+        )
+        .collect()
+}
 
 /// What to draw.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -94,7 +91,7 @@ pub enum Output {
 /// The arguments of `bench-eval render`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RenderArgs {
-    /// The dataset (see [`RENDER_DATASETS`]) or `csv:PATH`.
+    /// The dataset (see [`render_datasets`]) or `csv:PATH`.
     pub dataset: String,
     /// The sequence id as the dataset's loader names it.
     pub sequence: String,
@@ -265,6 +262,7 @@ pub fn synthetic_sequence(id: &str, layout: Layout, seed: u64) -> Result<Sequenc
         confidence,
         correct: exercise.then_some(mistake.is_none()),
         repetition: u32::try_from(repetition + 1).ok(),
+        movement: None,
     })
 }
 
@@ -274,223 +272,19 @@ enum Loaded {
     Images(ImageSequence),
 }
 
-/// A few ids (the first ones and the ones closest to the requested id by common prefix), for messages.
-fn some_ids<'a>(ids: impl Iterator<Item = &'a str>, wanted: &str) -> String {
-    let all: Vec<&str> = ids.collect();
-    if all.is_empty() {
-        return "none".to_string();
-    }
-    let common = |a: &str| {
-        a.bytes()
-            .zip(wanted.bytes())
-            .take_while(|(x, y)| x == y)
-            .count()
-    };
-    let best = all.iter().map(|a| common(a)).max().unwrap_or(0);
-    let mut shown: Vec<&str> = all.iter().copied().take(3).collect();
-    for id in all.iter().filter(|a| best > 0 && common(a) == best).take(3) {
-        if !shown.contains(id) {
-            shown.push(id);
-        }
-    }
-    format!(
-        "{}{} ({} in all)",
-        shown.join(", "),
-        if shown.len() < all.len() { ", ..." } else { "" },
-        all.len()
-    )
-}
-
-fn not_found(dataset: &str, id: &str, where_: &Path, ids: &[String]) -> anyhow::Error {
-    anyhow!(
-        "{dataset}: no sequence '{id}' in {}; valid ids: {}",
-        where_.display(),
-        some_ids(ids.iter().map(String::as_str), id)
-    )
-}
-
-fn dataset_dir(root: Option<&Path>, name: &str) -> Result<PathBuf> {
+fn dataset_dir(root: Option<&Path>, id: DatasetId) -> Result<PathBuf> {
     let root = root.ok_or_else(|| {
         anyhow!(
-            "{name}: SOM_DATASETS is not set and no --datasets DIR was given; the real datasets live in \
-             folders below that root ({name}/: {}); use --dataset synthetic to draw generated data",
-            datasets::how_to_get(name)
+            "{id}: SOM_DATASETS is not set and no --datasets DIR was given; the real datasets live in \
+             folders below that root ({id}/: {}); use --dataset synthetic to draw generated data",
+            id.how_to_get()
         )
     })?;
-    let dir = root.join(name);
+    let dir = id.dir(root);
     if !dir.is_dir() {
-        bail!(
-            "{name}: not found at {} ({})",
-            dir.display(),
-            datasets::how_to_get(name)
-        );
+        bail!("{id}: not found at {} ({})", dir.display(), id.how_to_get());
     }
     Ok(dir)
-}
-
-/// UI-PRMD: reads only the positions and angles files of the repetition.
-fn load_ui_prmd(dir: &Path, id: &str) -> Result<(Sequence, String)> {
-    let files = find_files(dir, &|name| ui_prmd::parse_file_name(name).is_some())?;
-    let mut pairs: BTreeMap<String, (Option<PathBuf>, Option<PathBuf>)> = BTreeMap::new();
-    let mut wanted_key = None;
-    for path in files {
-        let in_vicon = path
-            .strip_prefix(dir)
-            .unwrap_or(&path)
-            .components()
-            .any(|c| c.as_os_str().eq_ignore_ascii_case("vicon"));
-        let Some((key, is_positions)) = path
-            .file_name()
-            .and_then(|n| n.to_str())
-            .and_then(ui_prmd::parse_file_name)
-        else {
-            continue;
-        };
-        if in_vicon {
-            continue;
-        }
-        if key.id() == id {
-            wanted_key = Some(key);
-        }
-        let slot = pairs.entry(key.id()).or_default();
-        let slot = if is_positions {
-            &mut slot.0
-        } else {
-            &mut slot.1
-        };
-        if slot.is_none() {
-            *slot = Some(path);
-        }
-    }
-    let ids: Vec<String> = pairs.keys().cloned().collect();
-    let (Some(key), Some((positions, angles))) = (wanted_key, pairs.remove(id)) else {
-        return Err(not_found("ui-prmd", id, dir, &ids));
-    };
-    let (positions, angles) = match (positions, angles) {
-        (Some(p), Some(a)) => (p, a),
-        (Some(p), None) => bail!(
-            "{}: no matching angles file (expected {id}_angles.txt[.gz] beside the positions, with _inc \
-             before the extension for an incorrect repetition)",
-            display_path(dir, &p)
-        ),
-        (None, Some(a)) => bail!(
-            "{}: no matching positions file (expected the {id} positions file)",
-            display_path(dir, &a)
-        ),
-        (None, None) => return Err(not_found("ui-prmd", id, dir, &ids)),
-    };
-    let source = format!(
-        "{} + {}",
-        display_path(dir, &positions),
-        display_path(dir, &angles)
-    );
-    let absolute = ui_prmd::load_pair(dir, &positions, &angles)?;
-    let label = usize::try_from(key.movement)
-        .ok()
-        .and_then(|m| m.checked_sub(1))
-        .and_then(|m| ui_prmd::MOVEMENTS.get(m))
-        .map_or_else(|| format!("m{:02}", key.movement), |name| name.to_string());
-    Ok((
-        Sequence {
-            id: key.id(),
-            subject: key.subject,
-            label: Some(label),
-            layout: Layout::UiPrmd,
-            frame_rate: ui_prmd::FRAME_RATE,
-            units: Units::Centimetres,
-            positions: absolute,
-            confidence: None,
-            correct: Some(key.correct),
-            repetition: Some(key.repetition),
-        },
-        source,
-    ))
-}
-
-fn is_cad60_name(name: &str) -> bool {
-    name.strip_suffix(".txt")
-        .is_some_and(|stem| stem.len() == 10 && stem.bytes().all(|b| b.is_ascii_digit()))
-}
-
-/// CAD-60: reads only `<id>.txt` and, for the label, `labels.csv`.
-fn load_cad60(dir: &Path, id: &str) -> Result<(Sequence, String)> {
-    let files = find_files(dir, &|name| is_cad60_name(name) || name == "labels.csv")?;
-    let (csv, skeletons): (Vec<&PathBuf>, Vec<&PathBuf>) = files
-        .iter()
-        .partition(|p| p.file_name().is_some_and(|n| n == "labels.csv"));
-    let stem = |p: &PathBuf| {
-        p.file_stem()
-            .and_then(|s| s.to_str())
-            .unwrap_or_default()
-            .to_string()
-    };
-    let Some(path) = skeletons.iter().find(|p| stem(p) == id) else {
-        let mut ids: Vec<String> = skeletons.iter().map(|p| stem(p)).collect();
-        ids.sort();
-        ids.dedup();
-        return Err(not_found("cad60", id, dir, &ids));
-    };
-    let display = display_path(dir, path);
-    let bytes = std::fs::read(path).map_err(|source| LoadError::Io {
-        file: display.clone(),
-        source,
-    })?;
-    let skeleton = cad60::parse_skeleton(&bytes, &display)?;
-    if all_zero(skeleton.positions.as_slice().unwrap_or(&[])) {
-        bail!("{display}: every position is zero (no body tracked): nothing to draw");
-    }
-    let entry = match csv.first() {
-        Some(labels) => {
-            let label_display = display_path(dir, labels);
-            let bytes = std::fs::read(labels).map_err(|source| LoadError::Io {
-                file: label_display.clone(),
-                source,
-            })?;
-            cad60::parse_labels_csv(&bytes, &label_display)?.remove(id)
-        }
-        None => None,
-    };
-    let (subject, label) = match entry {
-        Some(e) => (e.person, e.activity),
-        None => (cad60::person_from_id(id).unwrap_or(0), None),
-    };
-    Ok((
-        Sequence {
-            id: id.to_string(),
-            subject,
-            label,
-            layout: Layout::Cad60,
-            frame_rate: cad60::FRAME_RATE,
-            units: Units::Millimetres,
-            positions: skeleton.positions,
-            confidence: Some(skeleton.confidence),
-            correct: None,
-            repetition: None,
-        },
-        display,
-    ))
-}
-
-fn from_dataset(name: &str, dir: &Path, dataset: datasets::Dataset, id: &str) -> Result<Sequence> {
-    if let Some(seq) = dataset.get(id) {
-        return Ok(seq.clone());
-    }
-    let ids: Vec<String> = dataset.sequences.iter().map(|s| s.id.clone()).collect();
-    Err(not_found(name, id, dir, &ids))
-}
-
-fn from_images(
-    name: &str,
-    dir: &Path,
-    dataset: datasets::ImageDataset,
-    id: &str,
-) -> Result<ImageSequence> {
-    let ids: Vec<String> = dataset.sequences.iter().map(|s| s.id.clone()).collect();
-    dataset
-        .sequences
-        .into_iter()
-        .find(|s| s.id == id)
-        .ok_or_else(|| not_found(name, id, dir, &ids))
 }
 
 /// Loads the sequence to draw, and says where it came from.
@@ -504,54 +298,34 @@ fn load(args: &RenderArgs) -> Result<(Loaded, String)> {
         let path = Path::new(path);
         let dataset = datasets::generic_csv::load(path, &Default::default())?;
         let source = path.display().to_string();
-        let seq = from_dataset("csv", path, dataset, id)?;
+        let Some(seq) = dataset.get(id) else {
+            let ids = datasets::some_ids(dataset.sequences.iter().map(|s| s.id.as_str()), id);
+            bail!("csv: no sequence '{id}' in {}; valid ids: {ids}", path.display());
+        };
+        return Ok((Loaded::Skeleton(Box::new(seq.clone())), source));
+    }
+    if args.dataset == "synthetic" {
+        let layout = args.layout.unwrap_or(SynthConfig::default().layout);
+        let seed = args.seed.unwrap_or(SynthConfig::default().seed);
+        let seq = synthetic_sequence(id, layout, seed)?;
+        let source = format!("synthetic generator (features::synth, seed {seed}, layout {layout})");
         return Ok((Loaded::Skeleton(Box::new(seq)), source));
     }
-    let skeleton = |seq: Sequence, source: String| Ok((Loaded::Skeleton(Box::new(seq)), source));
-    match args.dataset.as_str() {
-        "synthetic" => {
-            let layout = args.layout.unwrap_or(SynthConfig::default().layout);
-            let seed = args.seed.unwrap_or(SynthConfig::default().seed);
-            let seq = synthetic_sequence(id, layout, seed)?;
-            skeleton(
-                seq,
-                format!("synthetic generator (features::synth, seed {seed}, layout {layout})"),
-            )
-        }
-        "ui-prmd" => {
-            let dir = dataset_dir(root.as_deref(), "ui-prmd")?;
-            let (seq, source) = load_ui_prmd(&dir, id)?;
-            skeleton(seq, source)
-        }
-        "cad60" => {
-            let dir = dataset_dir(root.as_deref(), "cad60")?;
-            let (seq, source) = load_cad60(&dir, id)?;
-            skeleton(seq, source)
-        }
-        name @ ("msr-action3d" | "utkinect" | "kinect-v2") => {
-            let dir = dataset_dir(root.as_deref(), name)?;
-            let dataset = match name {
-                "msr-action3d" => datasets::msr_action3d::load(&dir)?,
-                "utkinect" => datasets::utkinect::load(&dir)?,
-                _ => datasets::kinect_v2::load(&dir)?,
-            };
-            let seq = from_dataset(name, &dir, dataset, id)?;
-            skeleton(seq, dir.display().to_string())
-        }
-        name @ ("weizmann" | "kth") => {
-            let dir = dataset_dir(root.as_deref(), name)?;
-            let dataset = if name == "weizmann" {
-                datasets::weizmann::load(&dir)?
-            } else {
-                datasets::kth::load(&dir)?
-            };
-            let seq = from_images(name, &dir, dataset, id)?;
-            Ok((Loaded::Images(seq), dir.display().to_string()))
-        }
-        other => bail!(
-            "unknown dataset '{other}'; expected one of {} or csv:PATH",
-            RENDER_DATASETS.join(", ")
+    let dataset = match args.dataset.parse::<DatasetId>() {
+        Ok(dataset) if dataset != DatasetId::Iris => dataset,
+        _ => bail!(
+            "unknown dataset '{}'; expected one of {} or csv:PATH",
+            args.dataset,
+            render_datasets().join(", ")
         ),
+    };
+    let dir = dataset_dir(root.as_deref(), dataset)?;
+    if dataset.is_image() {
+        let seq = dataset.load_image_sequence(&dir, id)?;
+        Ok((Loaded::Images(seq), dir.display().to_string()))
+    } else {
+        let (seq, source) = dataset.load_sequence(&dir, id)?;
+        Ok((Loaded::Skeleton(Box::new(seq)), source))
     }
 }
 

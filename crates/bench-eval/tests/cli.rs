@@ -11,7 +11,7 @@ fn iris_csv(dir: &Path) -> std::path::PathBuf {
     let path = dir.join("iris.csv");
     let text = format!(
         "a,b,c,d,species\n{}",
-        include_str!("../data/iris-minmax.csv")
+        include_str!("../../datasets/data/iris-minmax.csv")
     );
     std::fs::write(&path, text).unwrap();
     path
@@ -91,7 +91,7 @@ fn train_inspect_predict_round_trip() {
     assert_eq!(lines[0], "row,bmu,distance,activity,label");
     assert_eq!(lines.len(), 151);
     // Label association on Iris: most flowers get their own species back.
-    let truth: Vec<String> = include_str!("../data/iris-minmax.csv")
+    let truth: Vec<String> = include_str!("../../datasets/data/iris-minmax.csv")
         .lines()
         .map(|l| l.rsplit(',').next().unwrap().to_string())
         .collect();

@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use bench_eval::datasets::dataset_root;
+use datasets::dataset_root;
 use bench_eval::render::{
     frames_to_draw, load_skeleton, parse_size, parse_synthetic_id, prepare, render, synthetic_ids,
     Output, RenderArgs, GIF_MAX_FRAMES,

@@ -25,7 +25,7 @@ use serde::Serialize;
 use serde_json::json;
 
 use super::{markdown_table, Context, Outcome, SummaryRow};
-use crate::datasets;
+use datasets;
 use crate::plot::{ensure_font, FONT_FAMILY};
 
 /// One line on the protocol.
@@ -67,7 +67,7 @@ pub struct AssessmentData {
 
 /// Loads UI-PRMD from the context's dataset root, or generates the synthetic substitute.
 pub fn load_data(ctx: &Context) -> Result<AssessmentData> {
-    match ctx.dataset_dir("ui-prmd") {
+    match ctx.dataset_dir(datasets::DatasetId::UiPrmd) {
         Some(dir) => load_ui_prmd(&dir),
         None => synthetic_data(ctx.seed, if ctx.quick { 3 } else { 5 }),
     }
@@ -78,10 +78,9 @@ pub fn load_ui_prmd(dir: &Path) -> Result<AssessmentData> {
     let ds = datasets::ui_prmd::load(dir).with_context(|| format!("loading {}", dir.display()))?;
     let mut repetitions = Vec::with_capacity(ds.sequences.len());
     for s in ds.sequences {
-        let movement: u32 =
-            s.id.get(1..3)
-                .and_then(|m| m.parse().ok())
-                .with_context(|| format!("sequence id {} has no movement number", s.id))?;
+        let movement = s
+            .movement
+            .with_context(|| format!("sequence {} has no movement number", s.id))?;
         let skeleton = SkeletonSequence::new(s.layout, s.positions, None)
             .with_context(|| format!("sequence {}", s.id))?;
         repetitions.push(Repetition {

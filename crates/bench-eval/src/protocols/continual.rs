@@ -32,9 +32,8 @@ use serde_json::json;
 use som_core::{GammaGwr, GammaGwrParams, GrowingNetwork, Gwr, GwrParams, Network};
 
 use super::deep::{clip_sets, protocol_config, render_all, ClipSet};
-use super::{markdown_table, Context, Outcome, SummaryRow};
+use super::{markdown_table, parallel_map, Context, Outcome, SummaryRow};
 use crate::baseline::Softmax;
-use crate::datasets::parallel_map;
 use crate::plot::{line_panels, Panel, Series, PALETTE};
 
 /// One line on the protocol.

@@ -25,8 +25,8 @@ use hierarchy::deep::{Clip, DeepConfig, DeepModel};
 use ndarray::{Array3, Axis};
 use serde_json::json;
 
-use super::{markdown_table, Context, Outcome, SummaryRow};
-use crate::datasets::{cad60, kth, parallel_map, ui_prmd, weizmann, ImageDataset};
+use super::{markdown_table, parallel_map, Context, Outcome, SummaryRow};
+use datasets::{cad60, kth, ui_prmd, weizmann, ImageDataset};
 
 /// Frames per clip (the chapter's Weizmann protocol: 28, the shortest sequence).
 pub const CLIP_FRAMES: usize = 28;
@@ -89,7 +89,7 @@ fn resample(seq: &SkeletonSequence, frames: usize) -> Result<SkeletonSequence> {
 
 /// CAD-60 clips (None when the folder is absent).
 pub fn cad60_clips(ctx: &Context, per_recording: usize) -> Result<Option<ClipSet>> {
-    let Some(dir) = ctx.dataset_dir("cad60") else {
+    let Some(dir) = ctx.dataset_dir(datasets::DatasetId::Cad60) else {
         return Ok(None);
     };
     let data = cad60::load(&dir).with_context(|| format!("loading {}", dir.display()))?;
@@ -146,7 +146,7 @@ pub fn cad60_clips(ctx: &Context, per_recording: usize) -> Result<Option<ClipSet
 
 /// UI-PRMD clips: correct repetitions resampled to 28 frames (None when the folder is absent).
 pub fn ui_prmd_clips(ctx: &Context, repetitions: u32) -> Result<Option<ClipSet>> {
-    let Some(dir) = ctx.dataset_dir("ui-prmd") else {
+    let Some(dir) = ctx.dataset_dir(datasets::DatasetId::UiPrmd) else {
         return Ok(None);
     };
     let data = ui_prmd::load(&dir).with_context(|| format!("loading {}", dir.display()))?;
@@ -562,7 +562,7 @@ fn image_clips(
 /// `weizmann-loso`.
 pub fn run_weizmann(ctx: &Context) -> Result<Outcome> {
     let chapter = "98.7% (leave one person out; best quoted 99.64%)";
-    let Some(dir) = ctx.dataset_dir("weizmann") else {
+    let Some(dir) = ctx.dataset_dir(datasets::DatasetId::Weizmann) else {
         return skipped(
             ctx,
             "weizmann-loso",
@@ -606,7 +606,7 @@ pub fn run_weizmann(ctx: &Context) -> Result<Outcome> {
 /// `kth`.
 pub fn run_kth(ctx: &Context) -> Result<Outcome> {
     let chapter = "98.7% (16 persons train, 9 test, mean of 5 trials; best quoted 95.6%)";
-    let Some(dir) = ctx.dataset_dir("kth") else {
+    let Some(dir) = ctx.dataset_dir(datasets::DatasetId::Kth) else {
         return skipped(ctx, "kth", KTH_TITLE, "kth", kth::HOW_TO_GET, chapter);
     };
     let data = kth::load(&dir).with_context(|| format!("loading {}", dir.display()))?;

@@ -17,35 +17,19 @@ use crate::plot::{line_panels, Panel, Series, PALETTE};
 /// One line on the protocol.
 pub const TITLE: &str = "GNG against GWR on Iris, 30 epochs (Fig. 2)";
 
-const EMBEDDED: &str = include_str!("../../data/iris-minmax.csv");
-
 /// Iris min-max normalised (rows = flowers, 4 columns) and where it came from.
 pub fn load_iris(ctx: &Context) -> Result<(Array2<f64>, String)> {
-    if let Some(dir) = ctx.dataset_dir("iris") {
-        let path = dir.join("iris.csv");
-        if path.is_file() {
-            let table = crate::csv::read_table(&path, Some(crate::csv::LabelColumn::Last))?;
-            let mut data = table.data;
-            for mut col in data.columns_mut() {
-                let lo = col.iter().cloned().fold(f64::INFINITY, f64::min);
-                let hi = col.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-                let span = if hi > lo { hi - lo } else { 1.0 };
-                col.mapv_inplace(|v| (v - lo) / span);
-            }
-            return Ok((
-                data,
-                format!(
-                    "Iris (real, {} rows, `$SOM_DATASETS/iris/iris.csv`, min-max normalised)",
-                    table.labels.map_or(0, |l| l.len())
-                ),
-            ));
-        }
+    if let Some(dir) = ctx.dataset_dir(datasets::DatasetId::Iris) {
+        let iris = datasets::iris::load(&dir).with_context(|| format!("loading {}", dir.display()))?;
+        return Ok((
+            iris.min_max(),
+            format!(
+                "Iris (real, {} rows, `$SOM_DATASETS/iris/iris.csv`, min-max normalised)",
+                iris.labels.len()
+            ),
+        ));
     }
-    let table = crate::csv::parse_table(
-        "data/iris-minmax.csv",
-        EMBEDDED,
-        Some(crate::csv::LabelColumn::Last),
-    )?;
+    let table = datasets::iris::embedded_min_max()?;
     Ok((
         table.data,
         "Iris (real, 150 rows, the copy embedded in bench-eval, min-max normalised)".into(),

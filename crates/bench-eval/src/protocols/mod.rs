@@ -43,8 +43,8 @@ impl Context {
     }
 
     /// A dataset's folder under the root, when present.
-    pub fn dataset_dir(&self, name: &str) -> Option<PathBuf> {
-        let dir = self.datasets.as_ref()?.join(name);
+    pub fn dataset_dir(&self, id: datasets::DatasetId) -> Option<PathBuf> {
+        let dir = id.dir(self.datasets.as_ref()?);
         dir.is_dir().then_some(dir)
     }
 
@@ -212,6 +212,22 @@ pub fn write_index(out_dir: &Path) -> Result<()> {
     }
     let path = out_dir.join("README.md");
     std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))
+}
+
+/// Runs `work` on every item on rayon's thread pool (`RAYON_NUM_THREADS` threads, default one a core) and
+/// returns the results in item order. Every protocol's work is deterministic per item, so the thread count
+/// changes only the wall time.
+pub fn parallel_map<T: Sync, R: Send>(items: &[T], work: &(dyn Fn(&T) -> R + Sync)) -> Vec<R> {
+    use rayon::prelude::*;
+    items.par_iter().map(work).collect()
+}
+
+/// [`parallel_map`] for fallible work: the results in item order, or the first error in item order.
+pub fn try_parallel_map<T: Sync, R: Send>(
+    items: &[T],
+    work: &(dyn Fn(&T) -> Result<R> + Sync),
+) -> Result<Vec<R>> {
+    parallel_map(items, work).into_iter().collect()
 }
 
 /// A markdown table from a header and rows.

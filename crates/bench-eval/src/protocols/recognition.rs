@@ -25,8 +25,8 @@
 //!   retrained on all training persons and tested once on the test person(s), who are never used for the
 //!   choice. The grid, the scores and the chosen config (as a full architecture file) are in the results
 //!   file. A candidate may add left-right mirrored copies of the training sequences ([`mirrored`]).
-//! - Folds and candidates train in parallel on up to `SOM_RECOG_THREADS` threads (default 2); training is
-//!   deterministic, so this changes only the wall time.
+//! - Folds and candidates train in parallel on rayon's pool (`RAYON_NUM_THREADS`, default one thread a
+//!   core); training is deterministic, so this changes only the wall time.
 //! - Training cost: layers see every `subsample`-th frame of their input (CAD-60 is 80,770 frames at
 //!   15 fps; consecutive frames are nearly identical, so this loses little and keeps training in minutes);
 //!   inference and label counting use every frame.
@@ -46,8 +46,8 @@ use ndarray::Array2;
 use serde_json::json;
 use som_core::NetworkParams;
 
-use super::{markdown_table, Context, Outcome, SummaryRow};
-use crate::datasets::{self, Sequence};
+use super::{markdown_table, try_parallel_map, Context, Outcome, SummaryRow};
+use datasets::{self, Sequence};
 use crate::metrics::{ConfusionMatrix, Metrics};
 
 /// Title of `cad60-new-person`.
@@ -192,7 +192,7 @@ fn synthetic(ctx: &Context, layout: Layout, frame_rate: f64, encoding: Encoding)
 
 /// CAD-60: 12 activities plus random; "still" and unlabelled recordings left out.
 pub fn cad60(ctx: &Context, encoding: Encoding) -> Result<Data> {
-    let Some(dir) = ctx.dataset_dir("cad60") else {
+    let Some(dir) = ctx.dataset_dir(datasets::DatasetId::Cad60) else {
         return synthetic(ctx, Layout::Cad60, 15.0, encoding);
     };
     let ds = datasets::cad60::load(&dir).with_context(|| format!("loading {}", dir.display()))?;
@@ -397,43 +397,6 @@ pub fn evaluate(
     })
 }
 
-/// Runs `f` over `jobs` on up to `SOM_RECOG_THREADS` threads (default: the available parallelism, at most
-/// 2); results in job order. Training is deterministic, so the thread count changes only the wall time.
-fn parallel_map<J: Sync, T: Send>(
-    jobs: &[J],
-    f: &(dyn Fn(&J) -> Result<T> + Sync),
-) -> Result<Vec<T>> {
-    let threads = std::env::var("SOM_RECOG_THREADS")
-        .ok()
-        .and_then(|v| v.parse::<usize>().ok())
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get().min(2)))
-        .clamp(1, jobs.len().max(1));
-    if threads == 1 {
-        return jobs.iter().map(f).collect();
-    }
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let results: Vec<std::sync::Mutex<Option<Result<T>>>> =
-        jobs.iter().map(|_| std::sync::Mutex::new(None)).collect();
-    std::thread::scope(|scope| {
-        for _ in 0..threads {
-            scope.spawn(|| loop {
-                let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                let Some(job) = jobs.get(i) else { break };
-                let r = f(job);
-                *results[i].lock().unwrap_or_else(|e| e.into_inner()) = Some(r);
-            });
-        }
-    });
-    results
-        .into_iter()
-        .map(|m| {
-            m.into_inner()
-                .unwrap_or_else(|e| e.into_inner())
-                .unwrap_or_else(|| Err(anyhow::anyhow!("job did not run")))
-        })
-        .collect()
-}
-
 fn subjects(seqs: &[&Prepared]) -> Vec<u32> {
     let mut s: Vec<u32> = seqs.iter().map(|p| p.subject).collect();
     s.sort();
@@ -477,7 +440,7 @@ pub fn select(
     let jobs: Vec<(usize, u32)> = (0..grid.len())
         .flat_map(|c| persons.iter().map(move |&p| (c, p)))
         .collect();
-    let folds = parallel_map(&jobs, &|&(c, p)| {
+    let folds = try_parallel_map(&jobs, &|&(c, p)| {
         let inner_train: Vec<&Prepared> =
             train.iter().copied().filter(|s| s.subject != p).collect();
         let inner_test: Vec<&Prepared> = train.iter().copied().filter(|s| s.subject == p).collect();
@@ -771,7 +734,7 @@ fn split_protocol(
     if lopo {
         jobs.extend(subjects(&all).into_iter().map(|s| vec![s]));
     }
-    let mut evals = parallel_map(&jobs, &|held: &Vec<u32>| {
+    let mut evals = try_parallel_map(&jobs, &|held: &Vec<u32>| {
         let tr: Vec<&Prepared> = all
             .iter()
             .copied()
@@ -1334,7 +1297,7 @@ fn cross_subject(
 /// `ui-prmd-recognition`: the 10 movements (correct and incorrect repetitions), subjects 1-7 train,
 /// 8-10 test.
 pub fn run_ui_prmd(ctx: &Context) -> Result<Outcome> {
-    let data = match ctx.dataset_dir("ui-prmd") {
+    let data = match ctx.dataset_dir(datasets::DatasetId::UiPrmd) {
         Some(dir) => {
             let ds = datasets::ui_prmd::load(&dir)
                 .with_context(|| format!("loading {}", dir.display()))?;
@@ -1398,7 +1361,7 @@ fn skipped(ctx: &Context, id: &str, title: &str, folder: &str) -> Result<Outcome
 /// `msr-action3d`: AS1, AS2, AS3, odd subjects train, even test (runs only when the folder exists).
 pub fn run_msr(ctx: &Context) -> Result<Outcome> {
     let id = "msr-action3d";
-    let Some(dir) = ctx.dataset_dir("msr-action3d") else {
+    let Some(dir) = ctx.dataset_dir(datasets::DatasetId::MsrAction3d) else {
         return skipped(ctx, id, MSR_TITLE, "msr-action3d");
     };
     let ds =
@@ -1463,7 +1426,7 @@ pub fn run_msr(ctx: &Context) -> Result<Outcome> {
 /// `utkinect`: leave one subject out (runs only when the folder exists).
 pub fn run_utkinect(ctx: &Context) -> Result<Outcome> {
     let id = "utkinect";
-    let Some(dir) = ctx.dataset_dir("utkinect") else {
+    let Some(dir) = ctx.dataset_dir(datasets::DatasetId::Utkinect) else {
         return skipped(ctx, id, UTK_TITLE, "utkinect");
     };
     let ds =

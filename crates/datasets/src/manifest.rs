@@ -11,7 +11,6 @@
 
 use std::path::Path;
 
-use super::sha256::hex_digest_reader;
 use super::text::{excerpt, numbered_lines, read_bytes, to_str};
 use super::{parallel_map, LoadError};
 
@@ -103,7 +102,7 @@ pub fn verify_entries(dataset_dir: &Path, entries: &[Entry]) -> Report {
             None => (None, path.is_file()),
             Some(_) => {
                 let digest = std::fs::File::open(&path)
-                    .and_then(|f| hex_digest_reader(std::io::BufReader::new(f)))
+                    .and_then(|f| sha256_hex(std::io::BufReader::new(f)))
                     .ok();
                 (digest, path.is_file())
             }
@@ -132,14 +131,14 @@ pub fn verify_manifest(dataset_dir: &Path, manifest: &Path) -> Result<Report, Lo
 /// The manifest committed in the repository's `datasets/<name>/MANIFEST.sha256`, built into the binary.
 pub fn embedded(name: &str) -> Option<&'static str> {
     Some(match name {
-        "iris" => include_str!("../../../../datasets/iris/MANIFEST.sha256"),
-        "cad60" => include_str!("../../../../datasets/cad60/MANIFEST.sha256"),
-        "ui-prmd" => include_str!("../../../../datasets/ui-prmd/MANIFEST.sha256"),
-        "msr-action3d" => include_str!("../../../../datasets/msr-action3d/MANIFEST.sha256"),
-        "utkinect" => include_str!("../../../../datasets/utkinect/MANIFEST.sha256"),
-        "kinect-v2" => include_str!("../../../../datasets/kinect-v2/MANIFEST.sha256"),
-        "weizmann" => include_str!("../../../../datasets/weizmann/MANIFEST.sha256"),
-        "kth" => include_str!("../../../../datasets/kth/MANIFEST.sha256"),
+        "iris" => include_str!("../../../datasets/iris/MANIFEST.sha256"),
+        "cad60" => include_str!("../../../datasets/cad60/MANIFEST.sha256"),
+        "ui-prmd" => include_str!("../../../datasets/ui-prmd/MANIFEST.sha256"),
+        "msr-action3d" => include_str!("../../../datasets/msr-action3d/MANIFEST.sha256"),
+        "utkinect" => include_str!("../../../datasets/utkinect/MANIFEST.sha256"),
+        "kinect-v2" => include_str!("../../../datasets/kinect-v2/MANIFEST.sha256"),
+        "weizmann" => include_str!("../../../datasets/weizmann/MANIFEST.sha256"),
+        "kth" => include_str!("../../../datasets/kth/MANIFEST.sha256"),
         _ => return None,
     })
 }
@@ -148,8 +147,9 @@ pub fn embedded(name: &str) -> Option<&'static str> {
 /// absent are left out. For `cargo xtask datasets check`.
 pub fn verify_all(root: &Path) -> Result<Vec<(String, Report)>, LoadError> {
     let mut out = Vec::new();
-    for name in super::DATASET_NAMES {
-        let dir = root.join(name);
+    for id in super::DatasetId::ALL {
+        let name = id.name();
+        let dir = id.dir(root);
         if !dir.is_dir() {
             continue;
         }
@@ -158,4 +158,33 @@ pub fn verify_all(root: &Path) -> Result<Vec<(String, Report)>, LoadError> {
         out.push((name.to_string(), verify_entries(&dir, &entries)));
     }
     Ok(out)
+}
+
+/// The SHA-256 of everything `reader` yields, as 64 lowercase hex digits (the `sha256sum` format).
+pub fn sha256_hex(mut reader: impl std::io::Read) -> std::io::Result<String> {
+    use sha2::Digest as _;
+    let mut hasher = sha2::Sha256::new();
+    std::io::copy(&mut reader, &mut hasher)?;
+    Ok(hasher
+        .finalize()
+        .iter()
+        .map(|byte| format!("{byte:02x}"))
+        .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sha256_hex_gives_the_standard_vectors() {
+        assert_eq!(
+            sha256_hex(&b""[..]).ok().as_deref(),
+            Some("e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855")
+        );
+        assert_eq!(
+            sha256_hex(&b"abc"[..]).ok().as_deref(),
+            Some("ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad")
+        );
+    }
 }

@@ -140,6 +140,7 @@ pub fn load(dir: &Path) -> Result<Dataset, LoadError> {
             confidence: Some(confidence),
             correct: None,
             repetition: None,
+            movement: None,
         });
     }
     sequences.sort_by(|a, b| a.id.cmp(&b.id));

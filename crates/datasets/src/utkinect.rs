@@ -292,6 +292,7 @@ pub fn load(dir: &Path) -> Result<Dataset, LoadError> {
                 confidence: None,
                 correct: None,
                 repetition: Some(take_number),
+                movement: None,
             });
         }
     }

@@ -46,6 +46,30 @@ impl Iris {
     }
 }
 
+/// Iris min-max normalised to `[0, 1]` per column (the chapter author's demo file), as embedded in this
+/// crate: the rows as `(150, 4)` and the species. For running without `SOM_DATASETS`.
+pub fn embedded_min_max() -> Result<crate::table::Table, crate::table::CsvError> {
+    crate::table::parse_table(
+        "crates/datasets/data/iris-minmax.csv",
+        include_str!("../data/iris-minmax.csv"),
+        Some(crate::table::LabelColumn::Last),
+    )
+}
+
+impl Iris {
+    /// The measurements min-max normalised to `[0, 1]` per column (a constant column becomes 0).
+    pub fn min_max(&self) -> Array2<f64> {
+        let mut data = self.features.clone();
+        for mut col in data.columns_mut() {
+            let lo = col.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = col.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let span = if hi > lo { hi - lo } else { 1.0 };
+            col.mapv_inplace(|v| (v - lo) / span);
+        }
+        data
+    }
+}
+
 /// Loads `iris.csv` from anywhere below `dir` (the shallowest, then the first by path, if several).
 pub fn load(dir: &Path) -> Result<Iris, LoadError> {
     require_dir(dir, "iris", HOW_TO_GET)?;

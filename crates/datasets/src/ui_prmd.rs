@@ -23,7 +23,8 @@ use ndarray::{Array2, Array3, ArrayView2};
 
 use super::text::{comma_fields, gunzip, number, numbered_lines, read_bytes, to_str, two_digits};
 use super::{
-    display_path, find_files, parallel_map, require_dir, Dataset, LoadError, Sequence, Skip, Units,
+    display_path, find_files, no_sequence, parallel_map, require_dir, Dataset, LoadError, Sequence,
+    Skip, Units,
 };
 
 /// Where to get UI-PRMD.
@@ -268,12 +269,11 @@ pub fn load_pair(dir: &Path, positions: &Path, angles: &Path) -> Result<Array3<f
     Ok(forward_kinematics(p.view(), a.view()))
 }
 
-/// Loads every repetition below `dir` (the `ui-prmd` folder), in parallel, sorted by id.
-pub fn load(dir: &Path) -> Result<Dataset, LoadError> {
-    require_dir(dir, "ui-prmd", HOW_TO_GET)?;
+/// The positions and angles files of every repetition below `dir` (Vicon copies left out), by key; a second
+/// file for the same key and kind goes into `skipped`.
+fn file_pairs(dir: &Path, skipped: &mut Vec<Skip>) -> Result<BTreeMap<FileKey, FilePair>, LoadError> {
     let files = find_files(dir, &|name| parse_file_name(name).is_some())?;
-    let mut skipped = Vec::new();
-    let mut pairs: BTreeMap<FileKey, (Option<PathBuf>, Option<PathBuf>)> = BTreeMap::new();
+    let mut pairs: BTreeMap<FileKey, FilePair> = BTreeMap::new();
     for path in files {
         let in_vicon = path
             .strip_prefix(dir)
@@ -304,6 +304,80 @@ pub fn load(dir: &Path) -> Result<Dataset, LoadError> {
             None => *slot = Some(path),
         }
     }
+    Ok(pairs)
+}
+
+/// A repetition's positions file and angles file, as found.
+type FilePair = (Option<PathBuf>, Option<PathBuf>);
+
+/// The name of movement `movement` (1-10), or `mMM` for a number outside the official ten.
+pub fn movement_name(movement: u32) -> String {
+    usize::try_from(movement)
+        .ok()
+        .and_then(|m| m.checked_sub(1))
+        .and_then(|m| MOVEMENTS.get(m))
+        .map_or_else(|| format!("m{movement:02}"), |name| name.to_string())
+}
+
+fn sequence(key: &FileKey, positions: Array3<f64>) -> Sequence {
+    Sequence {
+        id: key.id(),
+        subject: key.subject,
+        label: Some(movement_name(key.movement)),
+        layout: Layout::UiPrmd,
+        frame_rate: FRAME_RATE,
+        units: Units::Centimetres,
+        positions,
+        confidence: None,
+        correct: Some(key.correct),
+        repetition: Some(key.repetition),
+        movement: Some(key.movement),
+    }
+}
+
+/// Loads the one repetition `id` (`m01_s01_e01`, `_inc` for an incorrect one) below `dir`, reading only its
+/// two files; also returns the files' names, for messages.
+pub fn load_one(dir: &Path, id: &str) -> Result<(Sequence, String), LoadError> {
+    require_dir(dir, "ui-prmd", HOW_TO_GET)?;
+    let mut skipped = Vec::new();
+    let mut pairs = file_pairs(dir, &mut skipped)?;
+    let Some(key) = pairs.keys().find(|key| key.id() == id).copied() else {
+        let ids: Vec<String> = pairs.keys().map(FileKey::id).collect();
+        return Err(no_sequence("ui-prmd", id, dir, &ids));
+    };
+    let (positions, angles) = match pairs.remove(&key) {
+        Some((Some(p), Some(a))) => (p, a),
+        Some((Some(p), None)) => {
+            return Err(LoadError::Format {
+                file: display_path(dir, &p),
+                message: format!(
+                    "no matching angles file (expected {id}_angles.txt[.gz] beside the positions, with \
+                     _inc before the extension for an incorrect repetition)"
+                ),
+            })
+        }
+        Some((None, Some(a))) => {
+            return Err(LoadError::Format {
+                file: display_path(dir, &a),
+                message: format!("no matching positions file (expected the {id} positions file)"),
+            })
+        }
+        _ => return Err(no_sequence("ui-prmd", id, dir, &[])),
+    };
+    let source = format!(
+        "{} + {}",
+        display_path(dir, &positions),
+        display_path(dir, &angles)
+    );
+    let absolute = load_pair(dir, &positions, &angles)?;
+    Ok((sequence(&key, absolute), source))
+}
+
+/// Loads every repetition below `dir` (the `ui-prmd` folder), in parallel, sorted by id.
+pub fn load(dir: &Path) -> Result<Dataset, LoadError> {
+    require_dir(dir, "ui-prmd", HOW_TO_GET)?;
+    let mut skipped = Vec::new();
+    let pairs = file_pairs(dir, &mut skipped)?;
     let mut work = Vec::new();
     for (key, (positions, angles)) in pairs {
         match (positions, angles) {
@@ -331,24 +405,7 @@ pub fn load(dir: &Path) -> Result<Dataset, LoadError> {
     });
     let mut sequences = Vec::with_capacity(work.len());
     for ((key, _, _), result) in work.iter().zip(results) {
-        let positions = result?;
-        let label = usize::try_from(key.movement)
-            .ok()
-            .and_then(|m| m.checked_sub(1))
-            .and_then(|m| MOVEMENTS.get(m))
-            .map_or_else(|| format!("m{:02}", key.movement), |name| name.to_string());
-        sequences.push(Sequence {
-            id: key.id(),
-            subject: key.subject,
-            label: Some(label),
-            layout: Layout::UiPrmd,
-            frame_rate: FRAME_RATE,
-            units: Units::Centimetres,
-            positions,
-            confidence: None,
-            correct: Some(key.correct),
-            repetition: Some(key.repetition),
-        });
+        sequences.push(sequence(key, result?));
     }
     sequences.sort_by(|a, b| a.id.cmp(&b.id));
     Ok(Dataset {

@@ -1,4 +1,9 @@
-//! Loaders for the datasets of the chapter's experiments, from their official file formats.
+//! Loaders for the datasets of the chapter's experiments, from their official file formats, and for users'
+//! own recordings (the generic skeleton CSV, numeric tables).
+//!
+//! This is the only crate of the workspace that reads dataset files (an architecture invariant, checked by
+//! `tests/invariants.rs`): the protocols, `bench-eval render`, `bench-eval assess` and `train` all load
+//! through it. It depends on `features` only (for the joint layouts and skeleton sequences).
 //!
 //! Every dataset lives in a folder of a fixed name below one root (the environment variable `SOM_DATASETS`,
 //! see [`dataset_root`]): `iris/`, `cad60/`, `ui-prmd/`, `msr-action3d/`, `utkinect/`, `kinect-v2/`,
@@ -12,7 +17,8 @@
 //! the dataset's native units ([`Units`]; [`Sequence::positions_in_metres`] converts), the joint order of a
 //! [`Layout`], and a confidence per joint and frame where the sensor gives one. Mask and video datasets load
 //! into [`ImageDataset`]s of [`ImageSequence`]s (`(frames, height, width)` bytes). Iris is a plain table
-//! ([`iris::Iris`]).
+//! ([`iris::Iris`]); a numeric CSV table for `bench-eval train` is [`table::Table`]. The datasets are named by
+//! [`DatasetId`].
 //!
 //! Results never depend on directory order or on the number of threads: files are sorted by path and
 //! sequences by id.
@@ -29,6 +35,8 @@
 //! | [`weizmann`] | Weizmann masks (`classification_masks.mat`, PNG folders) | pixels | 50 Hz |
 //! | [`kth`] | KTH frames (PNG folders, `00sequences.txt`) | pixels | 25 Hz |
 
+#![warn(missing_docs)]
+
 use std::path::{Path, PathBuf};
 
 use features::layout::Layout;
@@ -43,7 +51,7 @@ pub mod kth;
 pub mod manifest;
 pub mod mat5;
 pub mod msr_action3d;
-pub mod sha256;
+pub mod table;
 mod text;
 pub mod ui_prmd;
 pub mod utkinect;
@@ -116,6 +124,8 @@ pub struct Sequence {
     pub correct: Option<bool>,
     /// The repetition, execution or take number (UI-PRMD `eEE`, MSR `eEE`, UTKinect `eEE`).
     pub repetition: Option<u32>,
+    /// UI-PRMD: the movement number 1-10 (`mMM`; `label` holds its name).
+    pub movement: Option<u32>,
 }
 
 impl Sequence {
@@ -310,6 +320,18 @@ pub enum LoadError {
         /// What is wrong.
         message: String,
     },
+    /// The dataset has no sequence of the id asked for.
+    #[error("{dataset}: no sequence '{id}' in {}; valid ids: {valid}", dir.display())]
+    NoSequence {
+        /// The dataset's folder name.
+        dataset: String,
+        /// The id asked for.
+        id: String,
+        /// The folder looked in.
+        dir: PathBuf,
+        /// A few of the valid ids (the first ones and the ones nearest to `id`), with their count.
+        valid: String,
+    },
     /// A MATLAB file breaks the MAT v5 format at a byte offset.
     #[error("{file} byte {offset}: {message}")]
     Mat {
@@ -332,6 +354,43 @@ pub(crate) fn display_path(dir: &Path, path: &Path) -> String {
         .into_owned()
 }
 
+/// The error for a sequence id that `dir` does not hold, listing a few of `ids`.
+pub(crate) fn no_sequence(dataset: &str, id: &str, dir: &Path, ids: &[String]) -> LoadError {
+    LoadError::NoSequence {
+        dataset: dataset.to_string(),
+        id: id.to_string(),
+        dir: dir.to_path_buf(),
+        valid: some_ids(ids.iter().map(String::as_str), id),
+    }
+}
+
+/// A few ids (the first ones and the ones closest to `wanted` by common prefix), for messages.
+pub fn some_ids<'a>(ids: impl Iterator<Item = &'a str>, wanted: &str) -> String {
+    let all: Vec<&str> = ids.collect();
+    if all.is_empty() {
+        return "none".to_string();
+    }
+    let common = |a: &str| {
+        a.bytes()
+            .zip(wanted.bytes())
+            .take_while(|(x, y)| x == y)
+            .count()
+    };
+    let best = all.iter().map(|a| common(a)).max().unwrap_or(0);
+    let mut shown: Vec<&str> = all.iter().copied().take(3).collect();
+    for id in all.iter().filter(|a| best > 0 && common(a) == best).take(3) {
+        if !shown.contains(id) {
+            shown.push(id);
+        }
+    }
+    format!(
+        "{}{} ({} in all)",
+        shown.join(", "),
+        if shown.len() < all.len() { ", ..." } else { "" },
+        all.len()
+    )
+}
+
 /// Checks that a dataset folder exists.
 pub(crate) fn require_dir(dir: &Path, dataset: &str, how_to_get: &str) -> Result<(), LoadError> {
     if dir.is_dir() {
@@ -345,73 +404,52 @@ pub(crate) fn require_dir(dir: &Path, dataset: &str, how_to_get: &str) -> Result
     }
 }
 
+/// How deep below a dataset folder files are looked for (so that a symlink loop cannot hang).
+const MAX_DEPTH: usize = 16;
+
+/// The entries below `dir` (following symlinks, at most [`MAX_DEPTH`] folders deep), sorted by path.
+/// An unreadable `dir` is an error; an entry below it that cannot be read (a broken symlink, a loop) is
+/// passed over, as a file that is not there.
+fn walk(dir: &Path) -> Result<Vec<walkdir::DirEntry>, LoadError> {
+    std::fs::read_dir(dir).map_err(|source| LoadError::Io {
+        file: display_path(dir, dir),
+        source,
+    })?;
+    Ok(walkdir::WalkDir::new(dir)
+        .follow_links(true)
+        .min_depth(1)
+        .max_depth(MAX_DEPTH + 1)
+        .sort_by_file_name()
+        .into_iter()
+        .filter_map(Result::ok)
+        .collect())
+}
+
 /// Every file below `dir` (at most 16 folders deep, so that a symlink loop cannot hang) whose file name
 /// satisfies `keep`, sorted by path.
 pub(crate) fn find_files(
     dir: &Path,
     keep: &dyn Fn(&str) -> bool,
 ) -> Result<Vec<PathBuf>, LoadError> {
-    let mut found = Vec::new();
-    walk(dir, dir, keep, 0, &mut found)?;
+    let mut found: Vec<PathBuf> = walk(dir)?
+        .into_iter()
+        .filter(|entry| !entry.file_type().is_dir())
+        .filter(|entry| entry.file_name().to_str().is_some_and(keep))
+        .map(walkdir::DirEntry::into_path)
+        .collect();
     found.sort();
     Ok(found)
 }
 
-fn walk(
-    root: &Path,
-    dir: &Path,
-    keep: &dyn Fn(&str) -> bool,
-    depth: usize,
-    found: &mut Vec<PathBuf>,
-) -> Result<(), LoadError> {
-    const MAX_DEPTH: usize = 16;
-    let io_error = |source| LoadError::Io {
-        file: display_path(root, dir),
-        source,
-    };
-    let entries = std::fs::read_dir(dir).map_err(io_error)?;
-    for entry in entries {
-        let entry = entry.map_err(io_error)?;
-        let path = entry.path();
-        // `metadata` follows symlinks, so that a dataset linked into the root is found.
-        let Ok(metadata) = std::fs::metadata(&path) else {
-            continue;
-        };
-        if metadata.is_dir() {
-            if depth < MAX_DEPTH {
-                walk(root, &path, keep, depth + 1, found)?;
-            }
-        } else if let Some(name) = path.file_name().and_then(|n| n.to_str()) {
-            if keep(name) {
-                found.push(path);
-            }
-        }
-    }
-    Ok(())
-}
-
 /// Every folder below `dir` (at most 16 deep), sorted by path.
 pub(crate) fn find_dirs(dir: &Path) -> Result<Vec<PathBuf>, LoadError> {
-    fn go(root: &Path, dir: &Path, depth: usize, out: &mut Vec<PathBuf>) -> Result<(), LoadError> {
-        let io_error = |source| LoadError::Io {
-            file: display_path(root, dir),
-            source,
-        };
-        for entry in std::fs::read_dir(dir).map_err(io_error)? {
-            let path = entry.map_err(io_error)?.path();
-            if path.is_dir() {
-                out.push(path.clone());
-                if depth < 16 {
-                    go(root, &path, depth + 1, out)?;
-                }
-            }
-        }
-        Ok(())
-    }
-    let mut out = Vec::new();
-    go(dir, dir, 0, &mut out)?;
-    out.sort();
-    Ok(out)
+    let mut found: Vec<PathBuf> = walk(dir)?
+        .into_iter()
+        .filter(|entry| entry.file_type().is_dir())
+        .map(walkdir::DirEntry::into_path)
+        .collect();
+    found.sort();
+    Ok(found)
 }
 
 /// True if every position of every frame is exactly zero (the sensor lost the body for the whole take).
@@ -419,35 +457,11 @@ pub(crate) fn all_zero(values: &[f64]) -> bool {
     values.iter().all(|&v| v == 0.0)
 }
 
-/// Runs `work` on every item on up to `available_parallelism` threads and returns the results in item order,
-/// so that nothing depends on the thread count or on scheduling.
-pub(crate) fn parallel_map<T: Sync, R: Send>(
-    items: &[T],
-    work: &(dyn Fn(&T) -> R + Sync),
-) -> Vec<R> {
-    let threads = std::thread::available_parallelism()
-        .map_or(1, |n| n.get())
-        .clamp(1, 16)
-        .min(items.len().max(1));
-    if threads <= 1 {
-        return items.iter().map(work).collect();
-    }
-    let chunk = items.len().div_ceil(threads);
-    std::thread::scope(|scope| {
-        let handles: Vec<_> = items
-            .chunks(chunk)
-            .map(|part| scope.spawn(move || part.iter().map(work).collect::<Vec<R>>()))
-            .collect();
-        let mut out = Vec::with_capacity(items.len());
-        for handle in handles {
-            match handle.join() {
-                Ok(part) => out.extend(part),
-                // A panic inside `work` is a bug of this crate, not bad input; pass it on unchanged.
-                Err(payload) => std::panic::resume_unwind(payload),
-            }
-        }
-        out
-    })
+/// Runs `work` on every item on rayon's thread pool and returns the results in item order, so that nothing
+/// depends on the thread count or on scheduling.
+pub(crate) fn parallel_map<T: Sync, R: Send>(items: &[T], work: &(dyn Fn(&T) -> R + Sync)) -> Vec<R> {
+    use rayon::prelude::*;
+    items.par_iter().map(work).collect()
 }
 
 /// What `bench-eval datasets` shows for one dataset.
@@ -467,30 +481,169 @@ pub struct DatasetStatus {
     pub how_to_get: String,
 }
 
-/// The dataset folder names, in the order `bench-eval datasets` lists them.
-pub const DATASET_NAMES: [&str; 8] = [
-    "iris",
-    "cad60",
-    "ui-prmd",
-    "msr-action3d",
-    "utkinect",
-    "kinect-v2",
-    "weizmann",
-    "kth",
-];
+/// The datasets the loaders read, each under a folder of a fixed name below the dataset root.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum DatasetId {
+    /// Iris (`iris/`).
+    Iris,
+    /// CAD-60 skeletons (`cad60/`).
+    Cad60,
+    /// UI-PRMD Kinect (`ui-prmd/`).
+    UiPrmd,
+    /// MSR Action3D skeletons (`msr-action3d/`).
+    MsrAction3d,
+    /// UTKinect-Action3D (`utkinect/`).
+    Utkinect,
+    /// Kinect v2 body CSV, the KIMORE raw layout (`kinect-v2/`).
+    KinectV2,
+    /// Weizmann actions, silhouette masks (`weizmann/`).
+    Weizmann,
+    /// KTH actions, video frames (`kth/`).
+    Kth,
+}
 
-/// Where to get a dataset (one line; the full story is in `datasets/<name>/README.md`).
-pub fn how_to_get(name: &str) -> &'static str {
-    match name {
-        "iris" => iris::HOW_TO_GET,
-        "cad60" => cad60::HOW_TO_GET,
-        "ui-prmd" => ui_prmd::HOW_TO_GET,
-        "msr-action3d" => msr_action3d::HOW_TO_GET,
-        "utkinect" => utkinect::HOW_TO_GET,
-        "kinect-v2" => kinect_v2::HOW_TO_GET,
-        "weizmann" => weizmann::HOW_TO_GET,
-        "kth" => kth::HOW_TO_GET,
-        _ => "unknown dataset",
+impl DatasetId {
+    /// Every dataset, in the order `bench-eval datasets` lists them.
+    pub const ALL: [DatasetId; 8] = [
+        DatasetId::Iris,
+        DatasetId::Cad60,
+        DatasetId::UiPrmd,
+        DatasetId::MsrAction3d,
+        DatasetId::Utkinect,
+        DatasetId::KinectV2,
+        DatasetId::Weizmann,
+        DatasetId::Kth,
+    ];
+
+    /// The folder name below the dataset root (`cad60`), which is also the name users type.
+    pub fn name(self) -> &'static str {
+        match self {
+            DatasetId::Iris => "iris",
+            DatasetId::Cad60 => "cad60",
+            DatasetId::UiPrmd => "ui-prmd",
+            DatasetId::MsrAction3d => "msr-action3d",
+            DatasetId::Utkinect => "utkinect",
+            DatasetId::KinectV2 => "kinect-v2",
+            DatasetId::Weizmann => "weizmann",
+            DatasetId::Kth => "kth",
+        }
+    }
+
+    /// Where to get it (one line; the full story is in `datasets/<name>/README.md`).
+    pub fn how_to_get(self) -> &'static str {
+        match self {
+            DatasetId::Iris => iris::HOW_TO_GET,
+            DatasetId::Cad60 => cad60::HOW_TO_GET,
+            DatasetId::UiPrmd => ui_prmd::HOW_TO_GET,
+            DatasetId::MsrAction3d => msr_action3d::HOW_TO_GET,
+            DatasetId::Utkinect => utkinect::HOW_TO_GET,
+            DatasetId::KinectV2 => kinect_v2::HOW_TO_GET,
+            DatasetId::Weizmann => weizmann::HOW_TO_GET,
+            DatasetId::Kth => kth::HOW_TO_GET,
+        }
+    }
+
+    /// Whether it holds image sequences (Weizmann, KTH) rather than skeletons or a table.
+    pub fn is_image(self) -> bool {
+        matches!(self, DatasetId::Weizmann | DatasetId::Kth)
+    }
+
+    /// Its folder below `root`.
+    pub fn dir(self, root: &Path) -> PathBuf {
+        root.join(self.name())
+    }
+
+    /// Loads a skeleton dataset from its folder `dir`; `None` for Iris and the image datasets, which are
+    /// not skeletons.
+    pub fn load_skeletons(self, dir: &Path) -> Option<Result<Dataset, LoadError>> {
+        match self {
+            DatasetId::Cad60 => Some(cad60::load(dir)),
+            DatasetId::UiPrmd => Some(ui_prmd::load(dir)),
+            DatasetId::MsrAction3d => Some(msr_action3d::load(dir)),
+            DatasetId::Utkinect => Some(utkinect::load(dir)),
+            DatasetId::KinectV2 => Some(kinect_v2::load(dir)),
+            DatasetId::Iris | DatasetId::Weizmann | DatasetId::Kth => None,
+        }
+    }
+
+    /// Loads the one skeleton sequence `id` from the folder `dir`, with the file(s) it came from. CAD-60 and
+    /// UI-PRMD read only that sequence's files; the others load the whole dataset and pick the sequence.
+    /// Iris and the image datasets are an error.
+    pub fn load_sequence(self, dir: &Path, id: &str) -> Result<(Sequence, String), LoadError> {
+        match self {
+            DatasetId::Cad60 => cad60::load_one(dir, id),
+            DatasetId::UiPrmd => ui_prmd::load_one(dir, id),
+            _ => {
+                let Some(loaded) = self.load_skeletons(dir) else {
+                    return Err(LoadError::Format {
+                        file: self.name().to_string(),
+                        message: "not a skeleton dataset".to_string(),
+                    });
+                };
+                let dataset = loaded?;
+                match dataset.get(id) {
+                    Some(sequence) => Ok((sequence.clone(), dir.display().to_string())),
+                    None => {
+                        let ids: Vec<String> =
+                            dataset.sequences.iter().map(|s| s.id.clone()).collect();
+                        Err(no_sequence(self.name(), id, dir, &ids))
+                    }
+                }
+            }
+        }
+    }
+
+    /// Loads the one image sequence `id` from the folder `dir` (Weizmann, KTH); an error for the others.
+    pub fn load_image_sequence(self, dir: &Path, id: &str) -> Result<ImageSequence, LoadError> {
+        let Some(loaded) = self.load_images(dir) else {
+            return Err(LoadError::Format {
+                file: self.name().to_string(),
+                message: "not an image dataset".to_string(),
+            });
+        };
+        let dataset = loaded?;
+        let ids: Vec<String> = dataset.sequences.iter().map(|s| s.id.clone()).collect();
+        dataset
+            .sequences
+            .into_iter()
+            .find(|s| s.id == id)
+            .ok_or_else(|| no_sequence(self.name(), id, dir, &ids))
+    }
+
+    /// Loads an image dataset from its folder `dir`; `None` for the others.
+    pub fn load_images(self, dir: &Path) -> Option<Result<ImageDataset, LoadError>> {
+        match self {
+            DatasetId::Weizmann => Some(weizmann::load(dir)),
+            DatasetId::Kth => Some(kth::load(dir)),
+            _ => None,
+        }
+    }
+}
+
+impl std::fmt::Display for DatasetId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A dataset name that is none of [`DatasetId::ALL`].
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown dataset '{given}'; the datasets are {}", DatasetId::ALL.map(DatasetId::name).join(", "))]
+pub struct UnknownDataset {
+    /// What was given.
+    pub given: String,
+}
+
+impl std::str::FromStr for DatasetId {
+    type Err = UnknownDataset;
+
+    fn from_str(text: &str) -> Result<Self, Self::Err> {
+        DatasetId::ALL
+            .into_iter()
+            .find(|id| id.name() == text)
+            .ok_or_else(|| UnknownDataset {
+                given: text.to_string(),
+            })
     }
 }
 
@@ -501,43 +654,33 @@ fn skip_problems(skipped: &[Skip]) -> Vec<String> {
         .collect()
 }
 
-/// Loads every dataset found under `root` and reports, for each of [`DATASET_NAMES`], whether it is there,
+/// Loads every dataset found under `root` and reports, for each of [`DatasetId::ALL`], whether it is there,
 /// its counts, its problems and where to get it. Loading all of UI-PRMD takes a few seconds.
 pub fn survey(root: &Path) -> Vec<DatasetStatus> {
-    DATASET_NAMES
+    DatasetId::ALL
         .iter()
-        .map(|&name| {
-            let path = root.join(name);
+        .map(|&id| {
+            let path = id.dir(root);
             let found = path.is_dir();
             let mut status = DatasetStatus {
-                name: name.to_string(),
+                name: id.name().to_string(),
                 found,
                 path: path.clone(),
                 counts: None,
                 problems: Vec::new(),
-                how_to_get: how_to_get(name).to_string(),
+                how_to_get: id.how_to_get().to_string(),
             };
             if !found {
                 return status;
             }
-            let result: Result<(Counts, Vec<String>), LoadError> = match name {
-                "iris" => iris::load(&path).map(|t| (t.summary(), Vec::new())),
-                "cad60" => cad60::load(&path).map(|d| (d.summary(), skip_problems(&d.skipped))),
-                "ui-prmd" => ui_prmd::load(&path).map(|d| (d.summary(), skip_problems(&d.skipped))),
-                "msr-action3d" => {
-                    msr_action3d::load(&path).map(|d| (d.summary(), skip_problems(&d.skipped)))
-                }
-                "utkinect" => {
-                    utkinect::load(&path).map(|d| (d.summary(), skip_problems(&d.skipped)))
-                }
-                "kinect-v2" => {
-                    kinect_v2::load(&path).map(|d| (d.summary(), skip_problems(&d.skipped)))
-                }
-                "weizmann" => {
-                    weizmann::load(&path).map(|d| (d.summary(), skip_problems(&d.skipped)))
-                }
-                "kth" => kth::load(&path).map(|d| (d.summary(), skip_problems(&d.skipped))),
-                _ => Ok((Counts::default(), Vec::new())),
+            let result: Result<(Counts, Vec<String>), LoadError> = if id == DatasetId::Iris {
+                iris::load(&path).map(|t| (t.summary(), Vec::new()))
+            } else if let Some(loaded) = id.load_skeletons(&path) {
+                loaded.map(|d| (d.summary(), skip_problems(&d.skipped)))
+            } else if let Some(loaded) = id.load_images(&path) {
+                loaded.map(|d| (d.summary(), skip_problems(&d.skipped)))
+            } else {
+                Ok((Counts::default(), Vec::new()))
             };
             match result {
                 Ok((counts, problems)) => {

@@ -27,8 +27,8 @@ use ndarray::{Array2, Array3};
 
 use super::text::{comma_fields, excerpt, integer, number, numbered_lines, read_bytes, to_str};
 use super::{
-    all_zero, display_path, find_files, parallel_map, require_dir, Dataset, LoadError, Sequence,
-    Skip, Units,
+    all_zero, display_path, find_files, no_sequence, parallel_map, require_dir, Dataset, LoadError,
+    Sequence, Skip, Units,
 };
 
 /// Where to get CAD-60.
@@ -350,6 +350,80 @@ fn read_labels(dir: &Path) -> Result<BTreeMap<String, (LabelEntry, String)>, Loa
     Ok(labels)
 }
 
+/// Loads the one recording `id` (its 10-digit name) below `dir`, reading only `<id>.txt` and the label
+/// files; also returns the file's name, for messages. A recording whose positions are all zero is an error.
+pub fn load_one(dir: &Path, id: &str) -> Result<(Sequence, String), LoadError> {
+    require_dir(dir, "cad60", HOW_TO_GET)?;
+    let files = find_files(dir, &is_skeleton_name)?;
+    let stem = |p: &PathBuf| {
+        p.file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or_default()
+            .to_string()
+    };
+    let Some(path) = files.iter().find(|p| stem(p) == id) else {
+        let mut ids: Vec<String> = files.iter().map(stem).collect();
+        ids.sort();
+        ids.dedup();
+        return Err(no_sequence("cad60", id, dir, &ids));
+    };
+    let display = display_path(dir, path);
+    let skeleton = parse_skeleton(&read_bytes(path, &display)?, &display)?;
+    if all_zero(skeleton.positions.as_slice().unwrap_or(&[])) {
+        return Err(LoadError::Format {
+            file: display,
+            message: "every position is zero (no body tracked)".to_string(),
+        });
+    }
+    let labels = read_labels(dir)?;
+    let sequence = sequence(id, skeleton, labels.get(id), &display)?;
+    Ok((sequence, display))
+}
+
+/// The sequence of recording `id`, with its label entry (checked against the frame count) if there is one.
+fn sequence(
+    id: &str,
+    skeleton: Skeleton,
+    entry: Option<&(LabelEntry, String)>,
+    display: &str,
+) -> Result<Sequence, LoadError> {
+    if let Some((
+        LabelEntry {
+            frames: Some(stated),
+            ..
+        },
+        label_file,
+    )) = entry
+    {
+        if *stated != skeleton.positions.shape()[0] {
+            return Err(LoadError::Format {
+                file: display.to_string(),
+                message: format!(
+                    "{} frames, but {label_file} states {stated}",
+                    skeleton.positions.shape()[0]
+                ),
+            });
+        }
+    }
+    let (subject, label) = match entry {
+        Some((e, _)) => (e.person, e.activity.clone()),
+        None => (person_from_id(id).unwrap_or(0), None),
+    };
+    Ok(Sequence {
+        id: id.to_string(),
+        subject,
+        label,
+        layout: Layout::Cad60,
+        frame_rate: FRAME_RATE,
+        units: Units::Millimetres,
+        positions: skeleton.positions,
+        confidence: Some(skeleton.confidence),
+        correct: None,
+        repetition: None,
+        movement: None,
+    })
+}
+
 /// Loads every skeleton file below `dir` (the `cad60` folder), with labels and persons.
 pub fn load(dir: &Path) -> Result<Dataset, LoadError> {
     require_dir(dir, "cad60", HOW_TO_GET)?;
@@ -389,48 +463,16 @@ pub fn load(dir: &Path) -> Result<Dataset, LoadError> {
     for ((id, path), result) in work.iter().zip(parsed) {
         let skeleton = result?;
         let display = display_path(dir, path);
-        let entry = labels.get(id);
-        if let Some((
-            LabelEntry {
-                frames: Some(stated),
-                ..
-            },
-            label_file,
-        )) = entry
-        {
-            if *stated != skeleton.positions.shape()[0] {
-                return Err(LoadError::Format {
-                    file: display,
-                    message: format!(
-                        "{} frames, but {label_file} states {stated}",
-                        skeleton.positions.shape()[0]
-                    ),
-                });
-            }
-        }
         if all_zero(skeleton.positions.as_slice().unwrap_or(&[])) {
+            // The stated frame count is checked first, as for any other recording.
+            sequence(id, skeleton, labels.get(id), &display)?;
             skipped.push(Skip {
                 file: display,
                 reason: "every position is zero (no body tracked)".to_string(),
             });
             continue;
         }
-        let (subject, label) = match entry {
-            Some((e, _)) => (e.person, e.activity.clone()),
-            None => (person_from_id(id).unwrap_or(0), None),
-        };
-        sequences.push(Sequence {
-            id: id.clone(),
-            subject,
-            label,
-            layout: Layout::Cad60,
-            frame_rate: FRAME_RATE,
-            units: Units::Millimetres,
-            positions: skeleton.positions,
-            confidence: Some(skeleton.confidence),
-            correct: None,
-            repetition: None,
-        });
+        sequences.push(sequence(id, skeleton, labels.get(id), &display)?);
     }
     for (id, (_, label_file)) in &labels {
         if !work.iter().any(|(loaded, _)| loaded == id) {

@@ -178,6 +178,7 @@ pub fn load(dir: &Path) -> Result<Dataset, LoadError> {
             confidence: Some(confidence),
             correct: None,
             repetition: Some(execution),
+            movement: None,
         });
     }
     sequences.sort_by(|a, b| a.id.cmp(&b.id));

@@ -5,13 +5,16 @@
 //! names are compared ignoring case, `_`, `-` and spaces, so `LeftShoulder.x` matches `left_shoulder`. The
 //! layout is given ([`Options::layout`]) or inferred: the layout whose joint names are exactly the header's,
 //! in the same order, or else in any order (the columns are then reordered). `label` may be empty
-//! (unlabelled). Rows of one sequence are consecutive and ordered by increasing frame; a sequence's subject
-//! and label do not change between its rows.
+//! (unlabelled). A joint's three columns may come in any order. Rows of one sequence are consecutive and
+//! ordered by increasing frame; a sequence's subject and label do not change between its rows.
+//!
+//! [`load`] and [`parse`] read whole files; [`Header`] and [`Header::row`] read one line at a time, for live
+//! input (`bench-eval assess --input -`).
 
 use std::path::Path;
 
 use features::layout::Layout;
-use ndarray::Array3;
+use ndarray::{Array2, Array3};
 
 use super::text::{comma_fields, excerpt, integer, number, numbered_lines, read_bytes, to_str};
 use super::{display_path, find_files, Dataset, LoadError, Sequence, Units};
@@ -121,92 +124,151 @@ fn resolve_layout(
     }
 }
 
-/// Parses one generic CSV file into its sequences (in file order).
-pub fn parse(bytes: &[u8], file: &str, options: &Options) -> Result<Vec<Sequence>, LoadError> {
-    let text = to_str(bytes, file)?;
-    let mut lines = numbered_lines(text).filter(|(_, l)| !l.trim().is_empty());
-    let Some((header_line, header)) = lines.next() else {
-        return Err(LoadError::Format {
-            file: file.to_string(),
-            message: "empty file: expected a header sequence,subject,label,frame,<joint>.x,..."
-                .to_string(),
-        });
-    };
-    let columns: Vec<&str> = comma_fields(header.trim())
-        .into_iter()
-        .map(str::trim)
-        .collect();
-    let fixed = ["sequence", "subject", "label", "frame"];
-    for (index, expected) in fixed.iter().enumerate() {
-        if columns.get(index).map(|c| c.to_ascii_lowercase()) != Some(expected.to_string()) {
-            return Err(LoadError::Parse {
-                file: file.to_string(),
-                line: header_line,
-                column: index + 1,
-                expected: format!("the column name '{expected}'"),
-                got: excerpt(columns.get(index).copied().unwrap_or("")),
-            });
-        }
-    }
-    let coordinate_columns = &columns[fixed.len()..];
-    if coordinate_columns.is_empty() || coordinate_columns.len() % 3 != 0 {
-        return Err(LoadError::Shape {
-            file: file.to_string(),
-            line: header_line,
-            expected: "<joint>.x,<joint>.y,<joint>.z columns after frame".to_string(),
-            got: format!("{} coordinate columns", coordinate_columns.len()),
-        });
-    }
-    let mut header_joints = Vec::new();
-    for (index, triple) in coordinate_columns.chunks(3).enumerate() {
-        let mut joint = None;
-        for (axis, column) in triple.iter().enumerate() {
-            let suffix = [".x", ".y", ".z"][axis];
-            let column_number = fixed.len() + 3 * index + axis + 1;
-            let name = column
-                .strip_suffix(suffix)
-                .or_else(|| column.strip_suffix(&suffix.to_ascii_uppercase()));
-            let bad = || LoadError::Parse {
-                file: file.to_string(),
-                line: header_line,
-                column: column_number,
-                expected: format!("<joint>{suffix} (the same joint as the column before)"),
-                got: excerpt(column),
-            };
-            let name = name.filter(|n| !n.is_empty()).ok_or_else(bad)?;
-            match &joint {
-                None => joint = Some(normalise(name)),
-                Some(previous) if *previous == normalise(name) => {}
-                Some(_) => return Err(bad()),
+/// The first four columns of every generic CSV file.
+const FIXED: [&str; 4] = ["sequence", "subject", "label", "frame"];
+
+/// The number of fields of a row whose joints have the columns `columns_of`.
+fn columns_len(columns_of: &[[usize; 3]]) -> usize {
+    FIXED.len() + 3 * columns_of.len()
+}
+
+/// A parsed header: the layout, and for each of its joints the header joint that holds it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Header {
+    /// The joint layout of the rows.
+    pub layout: Layout,
+    /// `columns[j]` are the fields holding x, y and z of joint `j` of `layout`.
+    columns: Vec<[usize; 3]>,
+    /// The number of fields of every row.
+    width: usize,
+}
+
+/// One data row: its sequence, subject, label, frame number and the frame's joints `(joints, 3)` in the
+/// header layout's order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    /// The `sequence` column.
+    pub sequence: String,
+    /// The `subject` column.
+    pub subject: u32,
+    /// The `label` column; `None` when empty.
+    pub label: Option<String>,
+    /// The `frame` column.
+    pub frame: u64,
+    /// The joint positions, `(joints, 3)`, in the order of [`Header::layout`].
+    pub positions: Array2<f64>,
+}
+
+impl Header {
+    /// Parses the header line (`line_number` and `file` name it in errors); `layout` as in
+    /// [`Options::layout`].
+    pub fn parse(
+        header: &str,
+        line_number: usize,
+        file: &str,
+        layout: Option<Layout>,
+    ) -> Result<Header, LoadError> {
+        let columns: Vec<&str> = comma_fields(header.trim())
+            .into_iter()
+            .map(str::trim)
+            .collect();
+        for (index, expected) in FIXED.iter().enumerate() {
+            if columns.get(index).map(|c| c.to_ascii_lowercase()) != Some(expected.to_string()) {
+                return Err(LoadError::Parse {
+                    file: file.to_string(),
+                    line: line_number,
+                    column: index + 1,
+                    expected: format!("the column name '{expected}'"),
+                    got: excerpt(columns.get(index).copied().unwrap_or("")),
+                });
             }
         }
-        header_joints.push(joint.unwrap_or_default());
+        let coordinate_columns = &columns[FIXED.len()..];
+        if coordinate_columns.is_empty() || coordinate_columns.len() % 3 != 0 {
+            return Err(LoadError::Shape {
+                file: file.to_string(),
+                line: line_number,
+                expected: "<joint>.x,<joint>.y,<joint>.z columns after frame".to_string(),
+                got: format!("{} coordinate columns", coordinate_columns.len()),
+            });
+        }
+        // Joints in the order of their first column; for each, the columns of x, y and z (any order).
+        let mut header_joints: Vec<String> = Vec::new();
+        let mut axes: Vec<[Option<usize>; 3]> = Vec::new();
+        for (index, column) in coordinate_columns.iter().enumerate() {
+            let column_number = FIXED.len() + index + 1;
+            let bad = |expected: &str| LoadError::Parse {
+                file: file.to_string(),
+                line: line_number,
+                column: column_number,
+                expected: expected.to_string(),
+                got: excerpt(column),
+            };
+            let (name, axis) = column
+                .rsplit_once('.')
+                .filter(|(name, _)| !name.is_empty())
+                .ok_or_else(|| bad("<joint>.x, <joint>.y or <joint>.z"))?;
+            let axis = match axis {
+                "x" | "X" => 0,
+                "y" | "Y" => 1,
+                "z" | "Z" => 2,
+                _ => return Err(bad("<joint>.x, <joint>.y or <joint>.z")),
+            };
+            let key = normalise(name);
+            let joint = match header_joints.iter().position(|j| *j == key) {
+                Some(joint) => joint,
+                None => {
+                    header_joints.push(key);
+                    axes.push([None; 3]);
+                    header_joints.len() - 1
+                }
+            };
+            if axes[joint][axis].replace(FIXED.len() + index).is_some() {
+                return Err(bad("each joint's coordinate once"));
+            }
+        }
+        let mut columns_of = Vec::with_capacity(axes.len());
+        for (joint, found) in axes.iter().enumerate() {
+            match found {
+                [Some(x), Some(y), Some(z)] => columns_of.push([*x, *y, *z]),
+                _ => {
+                    return Err(LoadError::Shape {
+                        file: file.to_string(),
+                        line: line_number,
+                        expected: format!("x, y and z columns of joint '{}'", header_joints[joint]),
+                        got: format!(
+                            "{} of them",
+                            found.iter().filter(|c| c.is_some()).count()
+                        ),
+                    })
+                }
+            }
+        }
+        let (layout, order) = resolve_layout(layout, &header_joints, file)?;
+        let columns = order.iter().map(|&joint| columns_of[joint]).collect();
+        Ok(Header {
+            layout,
+            columns,
+            width: columns_len(&columns_of),
+        })
     }
-    let (layout, order) = resolve_layout(options.layout, &header_joints, file)?;
-    let joints = order.len();
-    let width = fixed.len() + 3 * joints;
 
-    struct Building {
-        id: String,
-        subject: u32,
-        label: Option<String>,
-        last_frame: u64,
-        values: Vec<f64>,
-        frames: usize,
+    /// The number of joints of every row.
+    pub fn joints(&self) -> usize {
+        self.columns.len()
     }
-    let mut done: Vec<Building> = Vec::new();
-    let mut current: Option<Building> = None;
-    let mut row = vec![0.0; 3 * joints];
-    for (line_number, line) in lines {
+
+    /// Parses one data row (`line_number` and `file` name it in errors).
+    pub fn row(&self, line: &str, line_number: usize, file: &str) -> Result<Row, LoadError> {
         let fields: Vec<&str> = comma_fields(line.trim())
             .into_iter()
             .map(str::trim)
             .collect();
-        if fields.len() != width {
+        if fields.len() != self.width {
             return Err(LoadError::Shape {
                 file: file.to_string(),
                 line: line_number,
-                expected: format!("{width} comma-separated values"),
+                expected: format!("{} comma-separated values", self.width),
                 got: fields.len().to_string(),
             });
         }
@@ -230,9 +292,57 @@ pub fn parse(bytes: &[u8], file: &str, options: &Options) -> Result<Vec<Sequence
         })?;
         let label = (!fields[2].is_empty()).then(|| fields[2].to_string());
         let frame = integer(fields[3], file, line_number, 4)?;
-        for (index, field) in fields[fixed.len()..].iter().enumerate() {
-            row[index] = number(field, file, line_number, fixed.len() + index + 1)?;
+        let joints = self.joints();
+        let mut positions = Array2::zeros((joints, 3));
+        for (joint, columns) in self.columns.iter().enumerate() {
+            for (axis, &column) in columns.iter().enumerate() {
+                positions[[joint, axis]] = number(fields[column], file, line_number, column + 1)?;
+            }
         }
+        Ok(Row {
+            sequence: id.to_string(),
+            subject,
+            label,
+            frame,
+            positions,
+        })
+    }
+}
+
+/// Parses one generic CSV file into its sequences (in file order).
+pub fn parse(bytes: &[u8], file: &str, options: &Options) -> Result<Vec<Sequence>, LoadError> {
+    let text = to_str(bytes, file)?;
+    let mut lines = numbered_lines(text).filter(|(_, l)| !l.trim().is_empty());
+    let Some((header_line, header)) = lines.next() else {
+        return Err(LoadError::Format {
+            file: file.to_string(),
+            message: "empty file: expected a header sequence,subject,label,frame,<joint>.x,..."
+                .to_string(),
+        });
+    };
+    let header = Header::parse(header, header_line, file, options.layout)?;
+    let layout = header.layout;
+    let joints = header.joints();
+
+    struct Building {
+        id: String,
+        subject: u32,
+        label: Option<String>,
+        last_frame: u64,
+        values: Vec<f64>,
+        frames: usize,
+    }
+    let mut done: Vec<Building> = Vec::new();
+    let mut current: Option<Building> = None;
+    for (line_number, line) in lines {
+        let Row {
+            sequence: id,
+            subject,
+            label,
+            frame,
+            positions: row,
+        } = header.row(line, line_number, file)?;
+        let id = id.as_str();
         let continues = current.as_ref().is_some_and(|c| c.id == id);
         if !continues {
             if done.iter().any(|d| d.id == id) {
@@ -262,7 +372,7 @@ pub fn parse(bytes: &[u8], file: &str, options: &Options) -> Result<Vec<Sequence
                     line: line_number,
                     column: 4,
                     expected: format!("a frame above {}", c.last_frame),
-                    got: excerpt(fields[3]),
+                    got: frame.to_string(),
                 });
             }
             if c.subject != subject || c.label != label {
@@ -271,19 +381,17 @@ pub fn parse(bytes: &[u8], file: &str, options: &Options) -> Result<Vec<Sequence
                     line: line_number,
                     column: if c.subject != subject { 2 } else { 3 },
                     expected: "the same subject and label on every row of a sequence".to_string(),
-                    got: excerpt(if c.subject != subject {
-                        fields[1]
+                    got: if c.subject != subject {
+                        subject.to_string()
                     } else {
-                        fields[2]
-                    }),
+                        label.clone().unwrap_or_default()
+                    },
                 });
             }
             c.last_frame = frame;
         }
         if let Some(c) = current.as_mut() {
-            for &source in &order {
-                c.values.extend_from_slice(&row[3 * source..3 * source + 3]);
-            }
+            c.values.extend(row.iter().copied());
             c.frames += 1;
         }
     }
@@ -314,6 +422,7 @@ pub fn parse(bytes: &[u8], file: &str, options: &Options) -> Result<Vec<Sequence
                 confidence: None,
                 correct: None,
                 repetition: None,
+                movement: None,
             })
         })
         .collect()
