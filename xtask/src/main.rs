@@ -245,8 +245,10 @@ fn perf(runs: usize, bench_dir: Option<PathBuf>) -> Result<()> {
             if !out.status.success() {
                 bail!("{} failed: {}", w.id, String::from_utf8_lossy(&out.stderr));
             }
-            let summary: serde_json::Value = serde_json::from_slice(&out.stdout)
-                .with_context(|| format!("{}: bench-eval train did not print its JSON summary", w.id))?;
+            let summary: serde_json::Value =
+                serde_json::from_slice(&out.stdout).with_context(|| {
+                    format!("{}: bench-eval train did not print its JSON summary", w.id)
+                })?;
             let field = |name: &str| -> f64 {
                 summary
                     .get(name)

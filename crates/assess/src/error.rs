@@ -63,6 +63,20 @@ pub enum AssessError {
     /// From `som-core` network snapshots inside a model file.
     #[error(transparent)]
     Snapshot(#[from] som_core::SnapshotError),
+    /// The file's checksum does not match its contents.
+    #[error(transparent)]
+    Damaged(#[from] som_core::persist::SealError),
+}
+
+impl From<som_core::persist::HeaderError> for AssessError {
+    fn from(error: som_core::persist::HeaderError) -> Self {
+        match error {
+            som_core::persist::HeaderError::Version { found, supported } => {
+                AssessError::Version { found, supported }
+            }
+            other => AssessError::Decode(other.to_string()),
+        }
+    }
 }
 
 /// `Result` with [`AssessError`].

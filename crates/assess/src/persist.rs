@@ -1,4 +1,4 @@
-//! Model files: one versioned MessagePack document (`rmp_serde::to_vec_named`) holding the parameters, the
+//! Model files: one versioned MessagePack document with a checksum trailer (`som_core::persist`) (`rmp_serde::to_vec_named`) holding the parameters, the
 //! unit, the normalisation, the thresholds and the four networks, each as a `som-core` snapshot (which
 //! validates itself on load). Loading checks the magic string and the version first, then every network, then
 //! the model's consistency (dimensions, K, finite thresholds), so a model that loads is usable.
@@ -15,12 +15,6 @@ use crate::params::AssessParams;
 pub const FORMAT_VERSION: u32 = 1;
 /// The magic string at the head of every model file.
 pub const MAGIC: &str = "assess/model";
-
-#[derive(Serialize, Deserialize)]
-struct Header {
-    magic: String,
-    format_version: u32,
-}
 
 #[derive(Serialize, Deserialize)]
 struct ModelFile {
@@ -51,27 +45,17 @@ impl AssessmentModel {
             integration_network: Network::GammaGwr(self.integration.clone()).to_snapshot()?,
             baseline_network: Network::GammaGwr(self.baseline.clone()).to_snapshot()?,
         };
-        rmp_serde::to_vec_named(&file).map_err(|e| AssessError::Encode(e.to_string()))
+        rmp_serde::to_vec_named(&file)
+            .map(som_core::persist::seal)
+            .map_err(|e| AssessError::Encode(e.to_string()))
     }
 
     /// Decodes and validates a model file.
     pub fn from_bytes(bytes: &[u8]) -> Result<Self> {
-        let header: Header =
-            rmp_serde::from_slice(bytes).map_err(|e| AssessError::Decode(e.to_string()))?;
-        if header.magic != MAGIC {
-            return Err(AssessError::Decode(format!(
-                "magic '{}' is not '{MAGIC}' (not an assessment model)",
-                header.magic
-            )));
-        }
-        if header.format_version != FORMAT_VERSION {
-            return Err(AssessError::Version {
-                found: header.format_version,
-                supported: FORMAT_VERSION,
-            });
-        }
+        let (document, _) = som_core::persist::unseal(bytes)?;
+        som_core::persist::check_header(document, MAGIC, FORMAT_VERSION)?;
         let file: ModelFile =
-            rmp_serde::from_slice(bytes).map_err(|e| AssessError::Decode(e.to_string()))?;
+            rmp_serde::from_slice(document).map_err(|e| AssessError::Decode(e.to_string()))?;
         let model = AssessmentModel {
             pose_net: network_gwr(Network::from_snapshot(&file.pose_network)?, "pose network")
                 .map_err(AssessError::Invalid)?,

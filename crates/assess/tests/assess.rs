@@ -192,6 +192,17 @@ fn save_and_load_give_the_same_model_and_answers() {
     );
     // Broken files are errors, not panics.
     assert!(AssessmentModel::from_bytes(&bytes[..bytes.len() / 2]).is_err());
+    for i in (0..bytes.len() - som_core::persist::TRAILER_LEN).step_by(103) {
+        let mut damaged = bytes.clone();
+        damaged[i] ^= 0x10;
+        assert!(
+            matches!(
+                AssessmentModel::from_bytes(&damaged),
+                Err(assess::AssessError::Damaged(_))
+            ),
+            "byte {i}"
+        );
+    }
     assert!(AssessmentModel::from_bytes(b"not a model").is_err());
     let snapshot = som_core::Network::Gwr(m.pose_network().clone())
         .to_snapshot()

@@ -372,7 +372,11 @@ pub fn run_assess<R: BufRead, W: Write>(cmd: &AssessCmd, input: R, out: &mut W) 
     let json_out = live || cmd.json;
     let threshold = model.thresholds().threshold();
     let unit = model.unit().to_string();
-    let source = if live { "standard input" } else { cmd.input.as_str() };
+    let source = if live {
+        "standard input"
+    } else {
+        cmd.input.as_str()
+    };
     let mut header: Option<Header> = None;
     let mut assessor: Option<Assessor<'_>> = None;
     let mut current = String::new();
@@ -504,7 +508,13 @@ mod tests {
         let h = Header::parse(&line, 1, "t.csv", None).unwrap();
         assert_eq!(h.layout, Layout::UiPrmd);
         assert!(Header::parse("a,b,c", 1, "t.csv", None).is_err());
-        assert!(Header::parse("sequence,subject,label,frame,foo.x,foo.y,foo.z", 1, "t.csv", None).is_err());
+        assert!(Header::parse(
+            "sequence,subject,label,frame,foo.x,foo.y,foo.z",
+            1,
+            "t.csv",
+            None
+        )
+        .is_err());
         let mut row = vec!["s1".to_string(), "1".into(), "squat".into(), "0".into()];
         row.extend((0..66).map(|i| i.to_string()));
         let parsed = h.row(&row.join(","), 2, "t.csv").unwrap();

@@ -5,9 +5,9 @@ use std::process::ExitCode;
 
 use anyhow::{anyhow, Result};
 use bench_eval::commands::{run_inspect, run_predict, run_train, TrainArgs};
-use datasets::table::LabelColumn;
 use bench_eval::protocols::{self, Context};
 use clap::{Args, Parser, Subcommand};
+use datasets::table::LabelColumn;
 use som_core::{ContextRule, EdgeAging, Init, NetworkConfig, NetworkKind, Pruning};
 
 #[derive(Parser)]
@@ -341,10 +341,7 @@ fn check_manifests(root: Option<PathBuf>) -> Result<()> {
 
 fn context(opts: &RunOpts) -> Context {
     Context {
-        datasets: opts
-            .datasets
-            .clone()
-            .or_else(datasets::dataset_root),
+        datasets: opts.datasets.clone().or_else(datasets::dataset_root),
         out_dir: opts.out.clone(),
         quick: opts.quick,
         seed: opts.seed,

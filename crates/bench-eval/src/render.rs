@@ -300,7 +300,10 @@ fn load(args: &RenderArgs) -> Result<(Loaded, String)> {
         let source = path.display().to_string();
         let Some(seq) = dataset.get(id) else {
             let ids = datasets::some_ids(dataset.sequences.iter().map(|s| s.id.as_str()), id);
-            bail!("csv: no sequence '{id}' in {}; valid ids: {ids}", path.display());
+            bail!(
+                "csv: no sequence '{id}' in {}; valid ids: {ids}",
+                path.display()
+            );
         };
         return Ok((Loaded::Skeleton(Box::new(seq.clone())), source));
     }

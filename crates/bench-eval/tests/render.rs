@@ -4,11 +4,11 @@
 
 use std::path::{Path, PathBuf};
 
-use datasets::dataset_root;
 use bench_eval::render::{
     frames_to_draw, load_skeleton, parse_size, parse_synthetic_id, prepare, render, synthetic_ids,
     Output, RenderArgs, GIF_MAX_FRAMES,
 };
+use datasets::dataset_root;
 use features::projection::View;
 use features::synth::{Action, Mistake};
 use features::Layout;

@@ -236,10 +236,7 @@ impl Header {
                         file: file.to_string(),
                         line: line_number,
                         expected: format!("x, y and z columns of joint '{}'", header_joints[joint]),
-                        got: format!(
-                            "{} of them",
-                            found.iter().filter(|c| c.is_some()).count()
-                        ),
+                        got: format!("{} of them", found.iter().filter(|c| c.is_some()).count()),
                     })
                 }
             }

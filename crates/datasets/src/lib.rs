@@ -459,7 +459,10 @@ pub(crate) fn all_zero(values: &[f64]) -> bool {
 
 /// Runs `work` on every item on rayon's thread pool and returns the results in item order, so that nothing
 /// depends on the thread count or on scheduling.
-pub(crate) fn parallel_map<T: Sync, R: Send>(items: &[T], work: &(dyn Fn(&T) -> R + Sync)) -> Vec<R> {
+pub(crate) fn parallel_map<T: Sync, R: Send>(
+    items: &[T],
+    work: &(dyn Fn(&T) -> R + Sync),
+) -> Vec<R> {
     use rayon::prelude::*;
     items.par_iter().map(work).collect()
 }

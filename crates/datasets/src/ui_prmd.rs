@@ -271,7 +271,10 @@ pub fn load_pair(dir: &Path, positions: &Path, angles: &Path) -> Result<Array3<f
 
 /// The positions and angles files of every repetition below `dir` (Vicon copies left out), by key; a second
 /// file for the same key and kind goes into `skipped`.
-fn file_pairs(dir: &Path, skipped: &mut Vec<Skip>) -> Result<BTreeMap<FileKey, FilePair>, LoadError> {
+fn file_pairs(
+    dir: &Path,
+    skipped: &mut Vec<Skip>,
+) -> Result<BTreeMap<FileKey, FilePair>, LoadError> {
     let files = find_files(dir, &|name| parse_file_name(name).is_some())?;
     let mut pairs: BTreeMap<FileKey, FilePair> = BTreeMap::new();
     for path in files {

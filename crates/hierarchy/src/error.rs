@@ -223,6 +223,20 @@ pub enum SnapshotError {
         #[source]
         source: som_core::SnapshotError,
     },
+    /// The file's checksum does not match its contents.
+    #[error(transparent)]
+    Damaged(#[from] som_core::persist::SealError),
+}
+
+impl From<som_core::persist::HeaderError> for SnapshotError {
+    fn from(error: som_core::persist::HeaderError) -> Self {
+        match error {
+            som_core::persist::HeaderError::Version { found, supported } => {
+                SnapshotError::Version { found, supported }
+            }
+            other => SnapshotError::Decode(other.to_string()),
+        }
+    }
 }
 
 /// Any error of this crate.

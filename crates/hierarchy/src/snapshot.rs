@@ -42,12 +42,6 @@ struct ModelFile {
     layers: Vec<LayerFile>,
 }
 
-#[derive(Deserialize)]
-struct Header {
-    magic: String,
-    format_version: u32,
-}
-
 impl Hierarchy {
     /// Encodes the model as one versioned MessagePack document.
     pub fn to_bytes(&self) -> Result<Vec<u8>> {
@@ -76,29 +70,18 @@ impl Hierarchy {
             labels: self.labels.clone(),
             layers,
         };
-        rmp_serde::to_vec_named(&file).map_err(|e| SnapshotError::Encode(e.to_string()).into())
+        rmp_serde::to_vec_named(&file)
+            .map(som_core::persist::seal)
+            .map_err(|e| SnapshotError::Encode(e.to_string()).into())
     }
 
     /// Decodes and validates a model.
     pub fn from_bytes(bytes: &[u8]) -> Result<Hierarchy> {
-        let header: Header =
-            rmp_serde::from_slice(bytes).map_err(|e| SnapshotError::Decode(e.to_string()))?;
-        if header.magic != MAGIC {
-            return Err(SnapshotError::Decode(format!(
-                "magic '{}' is not '{MAGIC}'",
-                header.magic
-            ))
-            .into());
-        }
-        if header.format_version != FORMAT_VERSION {
-            return Err(SnapshotError::Version {
-                found: header.format_version,
-                supported: FORMAT_VERSION,
-            }
-            .into());
-        }
+        let (document, _) = som_core::persist::unseal(bytes).map_err(SnapshotError::from)?;
+        som_core::persist::check_header(document, MAGIC, FORMAT_VERSION)
+            .map_err(SnapshotError::from)?;
         let file: ModelFile =
-            rmp_serde::from_slice(bytes).map_err(|e| SnapshotError::Decode(e.to_string()))?;
+            rmp_serde::from_slice(document).map_err(|e| SnapshotError::Decode(e.to_string()))?;
         let invalid = |m: String| HierarchyError::from(SnapshotError::Invalid(m));
         file.config
             .validate()
@@ -182,7 +165,7 @@ impl Hierarchy {
     pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
         let path = path.as_ref();
         let bytes = self.to_bytes()?;
-        std::fs::write(path, bytes).map_err(|source| HierarchyError::Io {
+        som_core::persist::write_atomic(path, &bytes).map_err(|source| HierarchyError::Io {
             path: path.display().to_string(),
             source,
         })

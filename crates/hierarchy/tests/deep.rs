@@ -223,7 +223,18 @@ fn batch_training_learns_and_files_and_streams_agree() {
     a.learn_sequence(extra.view(), Some(2)).unwrap();
     b.learn_sequence(extra.view(), Some(2)).unwrap();
     assert_eq!(a.to_bytes().unwrap(), b.to_bytes().unwrap());
-    // Broken files are refused with a reason.
+    // Broken files are refused with a reason: a flipped byte anywhere in the document fails the checksum.
+    for i in (0..bytes.len() - som_core::persist::TRAILER_LEN).step_by(97) {
+        let mut damaged = bytes.clone();
+        damaged[i] ^= 0x10;
+        assert!(
+            matches!(
+                DeepModel::from_bytes(&damaged),
+                Err(DeepSnapshotError::Damaged(_))
+            ),
+            "byte {i}"
+        );
+    }
     assert!(matches!(
         DeepModel::from_bytes(&bytes[..bytes.len() / 2]),
         Err(DeepSnapshotError::Decode(_))

@@ -393,6 +393,17 @@ fn bad_data_and_bad_files_are_errors_not_panics() {
     assert!(p.frames.is_empty() && p.label.is_none());
 
     let bytes = model.to_bytes().unwrap();
+    for i in (0..bytes.len() - som_core::persist::TRAILER_LEN).step_by(101) {
+        let mut damaged = bytes.clone();
+        damaged[i] ^= 0x10;
+        assert!(
+            matches!(
+                Hierarchy::from_bytes(&damaged),
+                Err(HierarchyError::Snapshot(SnapshotError::Damaged(_)))
+            ),
+            "byte {i}"
+        );
+    }
     assert!(matches!(
         Hierarchy::from_bytes(&bytes[..bytes.len() / 2]),
         Err(HierarchyError::Snapshot(SnapshotError::Decode(_)))

@@ -155,6 +155,20 @@ pub enum SnapshotError {
     /// The stored parameters break a rule.
     #[error("invalid parameters in snapshot: {0}")]
     Params(#[from] ParamError),
+    /// The checksum does not match the contents.
+    #[error(transparent)]
+    Damaged(#[from] crate::persist::SealError),
+}
+
+impl From<crate::persist::HeaderError> for SnapshotError {
+    fn from(error: crate::persist::HeaderError) -> Self {
+        match error {
+            crate::persist::HeaderError::Version { found, supported } => {
+                SnapshotError::Version { found, supported }
+            }
+            other => SnapshotError::Decode(other.to_string()),
+        }
+    }
 }
 
 /// Any error of this crate.

@@ -42,6 +42,7 @@ pub mod gwr;
 mod kernel;
 pub mod labels;
 pub mod network;
+pub mod persist;
 pub mod snapshot;
 pub mod step;
 mod store;

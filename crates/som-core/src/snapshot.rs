@@ -1,5 +1,6 @@
-//! Persistence: one versioned snapshot type for any network, MessagePack through rmp-serde, validated on
-//! load (ids in range, lengths consistent, values finite, parameters valid).
+//! Persistence: one versioned snapshot type for any network, MessagePack through rmp-serde with a checksum
+//! trailer ([`crate::persist`]), validated on load (checksum, ids in range, lengths consistent, values
+//! finite, parameters valid).
 
 use serde::{Deserialize, Serialize};
 
@@ -20,12 +21,6 @@ struct SnapshotRef<'a> {
 }
 
 #[derive(Deserialize)]
-struct Header {
-    magic: String,
-    format_version: u32,
-}
-
-#[derive(Deserialize)]
 struct Snapshot {
     #[allow(dead_code)]
     magic: String,
@@ -35,34 +30,25 @@ struct Snapshot {
 }
 
 impl Network {
-    /// Encodes the network as a versioned MessagePack snapshot.
+    /// Encodes the network as a versioned MessagePack snapshot with a checksum trailer
+    /// ([`crate::persist`]).
     pub fn to_snapshot(&self) -> Result<Vec<u8>, SnapshotError> {
         rmp_serde::to_vec_named(&SnapshotRef {
             magic: MAGIC,
             format_version: FORMAT_VERSION,
             network: self,
         })
+        .map(crate::persist::seal)
         .map_err(|e| SnapshotError::Encode(e.to_string()))
     }
 
     /// Decodes and validates a snapshot.
+    /// A snapshot without a checksum trailer (written before checksums) is still read.
     pub fn from_snapshot(bytes: &[u8]) -> Result<Self, SnapshotError> {
-        let header: Header =
-            rmp_serde::from_slice(bytes).map_err(|e| SnapshotError::Decode(e.to_string()))?;
-        if header.magic != MAGIC {
-            return Err(SnapshotError::Decode(format!(
-                "magic '{}' is not '{MAGIC}'",
-                header.magic
-            )));
-        }
-        if header.format_version != FORMAT_VERSION {
-            return Err(SnapshotError::Version {
-                found: header.format_version,
-                supported: FORMAT_VERSION,
-            });
-        }
+        let (document, _) = crate::persist::unseal(bytes)?;
+        crate::persist::check_header(document, MAGIC, FORMAT_VERSION)?;
         let snap: Snapshot =
-            rmp_serde::from_slice(bytes).map_err(|e| SnapshotError::Decode(e.to_string()))?;
+            rmp_serde::from_slice(document).map_err(|e| SnapshotError::Decode(e.to_string()))?;
         snap.network.params().check()?;
         snap.network.validate().map_err(SnapshotError::Invalid)?;
         Ok(snap.network)

@@ -335,3 +335,65 @@ fn labels_grow_and_unlabelled_samples_leave_histograms_alone() {
     assert_eq!(g.labels().predict(0), Some(4));
     assert_eq!(g.labels().predict(1), None);
 }
+
+/// The experiment of issue 14: flip bytes of a trained Iris GWR's model file. Every flip is refused as
+/// damaged, or (a flip inside the trailer's tag, which makes the file look like one from before checksums)
+/// loads a network that predicts bit-identically.
+#[test]
+fn a_model_file_with_a_flipped_byte_is_refused_or_predicts_identically() {
+    let text = include_str!("data/iris-minmax.csv");
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| l.split(',').map(|c| c.trim().parse().unwrap()).collect())
+        .collect();
+    let data = Array2::from_shape_fn((rows.len(), 4), |(i, j)| rows[i][j]);
+    let labels: Vec<Option<u32>> = rows.iter().map(|r| Some(r[4] as u32)).collect();
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let mut net = NetworkParams::Gwr(GwrParams::new(60).activity_threshold(0.9))
+        .build(data.view(), &mut rng)
+        .unwrap();
+    train(
+        &mut net,
+        &[SequenceRef::labelled(data.view(), &labels)],
+        &TrainOptions::epochs(5),
+        &mut |_| {},
+    )
+    .unwrap();
+    let predict = |n: &Network| -> Vec<(usize, u64, Option<u32>)> {
+        data.rows()
+            .into_iter()
+            .map(|x| {
+                let b = n.bmu(x).unwrap();
+                (b.node, b.distance.to_bits(), n.labels().predict(b.node))
+            })
+            .collect()
+    };
+    let expected = predict(&net);
+    let bytes = net.to_snapshot().unwrap();
+    assert_eq!(
+        som_core::persist::integrity(&bytes),
+        Ok(som_core::persist::Integrity::Checked)
+    );
+    let mut flips = ChaCha8Rng::seed_from_u64(200);
+    let (mut refused, mut harmless) = (0, 0);
+    for _ in 0..200 {
+        let i = rand::Rng::random_range(&mut flips, 0..bytes.len());
+        let mask = rand::Rng::random_range(&mut flips, 1..=255u8);
+        let mut damaged = bytes.clone();
+        damaged[i] ^= mask;
+        match Network::from_snapshot(&damaged) {
+            Err(_) => refused += 1,
+            Ok(loaded) => {
+                assert_eq!(
+                    predict(&loaded),
+                    expected,
+                    "byte {i} ^ {mask:#x} changed predictions"
+                );
+                harmless += 1;
+            }
+        }
+    }
+    assert_eq!(refused + harmless, 200);
+    assert!(refused >= 190, "{refused} refused, {harmless} harmless");
+}

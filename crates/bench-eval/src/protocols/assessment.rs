@@ -25,8 +25,8 @@ use serde::Serialize;
 use serde_json::json;
 
 use super::{markdown_table, Context, Outcome, SummaryRow};
-use datasets;
 use crate::plot::{ensure_font, FONT_FAMILY};
+use datasets;
 
 /// One line on the protocol.
 pub const TITLE: &str =

@@ -20,7 +20,8 @@ pub const TITLE: &str = "GNG against GWR on Iris, 30 epochs (Fig. 2)";
 /// Iris min-max normalised (rows = flowers, 4 columns) and where it came from.
 pub fn load_iris(ctx: &Context) -> Result<(Array2<f64>, String)> {
     if let Some(dir) = ctx.dataset_dir(datasets::DatasetId::Iris) {
-        let iris = datasets::iris::load(&dir).with_context(|| format!("loading {}", dir.display()))?;
+        let iris =
+            datasets::iris::load(&dir).with_context(|| format!("loading {}", dir.display()))?;
         return Ok((
             iris.min_max(),
             format!(

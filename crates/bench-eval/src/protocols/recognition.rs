@@ -47,8 +47,8 @@ use serde_json::json;
 use som_core::NetworkParams;
 
 use super::{markdown_table, try_parallel_map, Context, Outcome, SummaryRow};
-use datasets::{self, Sequence};
 use crate::metrics::{ConfusionMatrix, Metrics};
+use datasets::{self, Sequence};
 
 /// Title of `cad60-new-person`.
 pub const CAD60_TITLE: &str = "CAD-60 new person, architecture A (Section 3.1)";

@@ -39,7 +39,10 @@ fn other_sources() -> Vec<PathBuf> {
         .collect();
     members.push(root.join("xtask"));
     members.sort();
-    assert!(members.len() >= 5, "found the workspace members: {members:?}");
+    assert!(
+        members.len() >= 5,
+        "found the workspace members: {members:?}"
+    );
     let mut files = Vec::new();
     for member in &members {
         for sub in ["src", "tests", "benches", "examples"] {
@@ -90,7 +93,10 @@ fn no_other_crate_reads_dataset_folders() {
 fn no_other_crate_depends_on_the_file_format_crates() {
     let root = workspace();
     let mut found = Vec::new();
-    for entry in std::fs::read_dir(root.join("crates")).expect("crates/").flatten() {
+    for entry in std::fs::read_dir(root.join("crates"))
+        .expect("crates/")
+        .flatten()
+    {
         let manifest = entry.path().join("Cargo.toml");
         if entry.path().ends_with("datasets") || !manifest.is_file() {
             continue;
@@ -107,8 +113,9 @@ fn no_other_crate_depends_on_the_file_format_crates() {
 
 #[test]
 fn this_crate_depends_on_features_only_among_the_workspace_crates() {
-    let manifest = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("Cargo.toml"))
-        .expect("Cargo.toml");
+    let manifest =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("Cargo.toml"))
+            .expect("Cargo.toml");
     for crate_name in ["som-core", "hierarchy", "assess", "bench-eval"] {
         assert!(
             !manifest
@@ -117,5 +124,7 @@ fn this_crate_depends_on_features_only_among_the_workspace_crates() {
             "datasets must not depend on {crate_name}"
         );
     }
-    assert!(manifest.lines().any(|l| l.trim_start().starts_with("features")));
+    assert!(manifest
+        .lines()
+        .any(|l| l.trim_start().starts_with("features")));
 }

@@ -117,7 +117,13 @@ pub(crate) fn generic_header(names: &[&str]) -> String {
     header
 }
 
-pub(crate) fn generic_row(sequence: &str, subject: u32, label: &str, frame: u32, joints: usize) -> String {
+pub(crate) fn generic_row(
+    sequence: &str,
+    subject: u32,
+    label: &str,
+    frame: u32,
+    joints: usize,
+) -> String {
     let mut row = format!("{sequence},{subject},{label},{frame}");
     for joint in 0..joints {
         row.push_str(&format!(",{joint}.0,{frame}.0,0.5"));

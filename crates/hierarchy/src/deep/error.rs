@@ -158,6 +158,20 @@ pub enum DeepSnapshotError {
     /// The stored configuration breaks a rule.
     #[error("stored configuration: {0}")]
     Config(#[from] DeepConfigError),
+    /// The file's checksum does not match its contents.
+    #[error(transparent)]
+    Damaged(#[from] som_core::persist::SealError),
+}
+
+impl From<som_core::persist::HeaderError> for DeepSnapshotError {
+    fn from(error: som_core::persist::HeaderError) -> Self {
+        match error {
+            som_core::persist::HeaderError::Version { found, supported } => {
+                DeepSnapshotError::Version { found, supported }
+            }
+            other => DeepSnapshotError::Decode(other.to_string()),
+        }
+    }
 }
 
 /// Any error of the deep hierarchy.

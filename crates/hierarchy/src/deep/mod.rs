@@ -65,12 +65,15 @@
 
 pub mod config;
 pub mod error;
+mod file;
 mod model;
 pub mod pool;
+mod stream;
 
 pub use config::{DeepConfig, LayerShape, PatchLayerConfig, StsConfig};
 pub use error::{DeepConfigError, DeepDataError, DeepError, DeepResult, DeepSnapshotError};
 pub use model::{
-    Clip, DeepModel, DeepStream, FitReport, FrameOutput, LearnStep, NodeCounts, SequencePrediction,
-    StreamOutput, FORMAT_VERSION, MAGIC,
+    Clip, DeepModel, FitReport, FrameOutput, LearnStep, NodeCounts, SequencePrediction,
+    FORMAT_VERSION, MAGIC,
 };
+pub use stream::{DeepStream, StreamOutput};

@@ -7,10 +7,10 @@ use ndarray::{Array2, ArrayView2, ArrayView3, Axis};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use som_core::{GammaGwr, GrowingNetwork, InferenceState, Network};
+use som_core::{GammaGwr, GrowingNetwork, Network};
 
 use super::config::{DeepConfig, PatchLayerConfig};
-use super::error::{DeepDataError, DeepError, DeepResult, DeepSnapshotError};
+use super::error::{DeepDataError, DeepError, DeepResult};
 use super::pool::{all_patches, grid, max_pool, push_patch};
 
 /// The model file format this build writes and reads.
@@ -94,14 +94,14 @@ pub struct NodeCounts {
 /// patch layers with MAX pooling, and an STS Gamma-GWR that carries the labels.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DeepModel {
-    config: DeepConfig,
-    pose: Vec<Option<Network>>,
-    motion: Vec<Option<Network>>,
-    sts: Option<Network>,
-    sequences_learned: u64,
+    pub(super) config: DeepConfig,
+    pub(super) pose: Vec<Option<Network>>,
+    pub(super) motion: Vec<Option<Network>>,
+    pub(super) sts: Option<Network>,
+    pub(super) sequences_learned: u64,
 }
 
-fn pathway_name(motion: bool) -> &'static str {
+pub(super) fn pathway_name(motion: bool) -> &'static str {
     if motion {
         "motion"
     } else {
@@ -220,7 +220,7 @@ fn fit_rows(net: &mut Network, rows: ArrayView2<'_, f64>, what: &str) -> DeepRes
 }
 
 /// Majority of labels, ties to the lowest id, with the winner's share.
-fn vote(labels: impl Iterator<Item = u32>) -> (Option<u32>, f64) {
+pub(super) fn vote(labels: impl Iterator<Item = u32>) -> (Option<u32>, f64) {
     let mut counts: Vec<usize> = Vec::new();
     let mut total = 0;
     for l in labels {
@@ -290,7 +290,7 @@ impl DeepModel {
         }
     }
 
-    fn check_frames(&self, frames: ArrayView3<'_, f64>) -> DeepResult<()> {
+    pub(super) fn check_frames(&self, frames: ArrayView3<'_, f64>) -> DeepResult<()> {
         let (n, h, w) = frames.dim();
         if h != self.config.height || w != self.config.width {
             return Err(DeepDataError::FrameSize {
@@ -345,7 +345,7 @@ impl DeepModel {
 
     /// The STS inputs of a sequence, one row per frame from frame 1 on: both pathways' last pooled maps,
     /// concatenated and divided by the square root of their length.
-    fn sts_inputs(&self, frames: ArrayView3<'_, f64>) -> DeepResult<Array2<f64>> {
+    pub(super) fn sts_inputs(&self, frames: ArrayView3<'_, f64>) -> DeepResult<Array2<f64>> {
         let rows = frames.len_of(Axis(0)) - 1;
         let mut parts = Vec::new();
         for motion in [false, true] {
@@ -560,7 +560,7 @@ impl DeepModel {
         })
     }
 
-    fn frame_output(sts: &Network, frame: usize, bmu: som_core::Bmu) -> FrameOutput {
+    pub(super) fn frame_output(sts: &Network, frame: usize, bmu: som_core::Bmu) -> FrameOutput {
         FrameOutput {
             frame,
             node: bmu.node,
@@ -594,129 +594,6 @@ impl DeepModel {
             frames: out,
         })
     }
-
-    /// A frame-by-frame stream over this (frozen) model.
-    pub fn stream(&self) -> DeepStream<'_> {
-        DeepStream {
-            model: self,
-            previous: None,
-            state: self.sts.as_ref().map(GrowingNetwork::new_state),
-            votes: Vec::new(),
-            frame: 0,
-        }
-    }
-
-    /// Encodes the model as one versioned MessagePack file (each network as its own validated som-core
-    /// snapshot inside).
-    pub fn to_bytes(&self) -> Result<Vec<u8>, DeepSnapshotError> {
-        let encode = |n: &Option<Network>| -> Result<Option<Vec<u8>>, DeepSnapshotError> {
-            n.as_ref()
-                .map(|n| {
-                    n.to_snapshot()
-                        .map_err(|e| DeepSnapshotError::Encode(e.to_string()))
-                })
-                .transpose()
-        };
-        let file = DeepFile {
-            magic: MAGIC.to_string(),
-            format_version: FORMAT_VERSION,
-            config: self.config.clone(),
-            pose: self.pose.iter().map(encode).collect::<Result<_, _>>()?,
-            motion: self.motion.iter().map(encode).collect::<Result<_, _>>()?,
-            sts: encode(&self.sts)?,
-            sequences_learned: self.sequences_learned,
-        };
-        rmp_serde::to_vec_named(&file).map_err(|e| DeepSnapshotError::Encode(e.to_string()))
-    }
-
-    /// Decodes and validates a model file: magic, version, configuration, every network (its own checks,
-    /// then its kind, input dimension and context depth against the configuration).
-    pub fn from_bytes(bytes: &[u8]) -> Result<Self, DeepSnapshotError> {
-        let header: Header =
-            rmp_serde::from_slice(bytes).map_err(|e| DeepSnapshotError::Decode(e.to_string()))?;
-        if header.magic != MAGIC {
-            return Err(DeepSnapshotError::Decode(format!(
-                "magic '{}' is not '{MAGIC}'",
-                header.magic
-            )));
-        }
-        if header.format_version != FORMAT_VERSION {
-            return Err(DeepSnapshotError::Version {
-                found: header.format_version,
-                supported: FORMAT_VERSION,
-            });
-        }
-        let file: DeepFile =
-            rmp_serde::from_slice(bytes).map_err(|e| DeepSnapshotError::Decode(e.to_string()))?;
-        file.config.validate()?;
-        let config = file.config;
-        let decode = |what: String,
-                      bytes: Option<Vec<u8>>,
-                      dim: usize,
-                      depth: usize|
-         -> Result<Option<Network>, DeepSnapshotError> {
-            let Some(bytes) = bytes else {
-                return Ok(None);
-            };
-            let net =
-                Network::from_snapshot(&bytes).map_err(|source| DeepSnapshotError::Network {
-                    what: what.clone(),
-                    source,
-                })?;
-            if net.as_gamma_gwr().is_none() {
-                return Err(DeepSnapshotError::Invalid(format!(
-                    "{what} is a {}, not a gamma-gwr",
-                    net.kind().name()
-                )));
-            }
-            if net.dim() != dim || net.context_depth() != depth {
-                return Err(DeepSnapshotError::Invalid(format!(
-                    "{what} has input dimension {} and K = {}, the configuration says {dim} and {depth}",
-                    net.dim(),
-                    net.context_depth()
-                )));
-            }
-            Ok(Some(net))
-        };
-        let mut pathways = Vec::new();
-        for (motion, stored) in [(false, file.pose), (true, file.motion)] {
-            let layers = config.pathway(motion);
-            if stored.len() != layers.len() {
-                return Err(DeepSnapshotError::Invalid(format!(
-                    "{} {} layers stored, the configuration has {}",
-                    stored.len(),
-                    pathway_name(motion),
-                    layers.len()
-                )));
-            }
-            let mut nets = Vec::new();
-            for (l, (bytes, cfg)) in stored.into_iter().zip(layers).enumerate() {
-                nets.push(decode(
-                    format!("{} layer {l}", pathway_name(motion)),
-                    bytes,
-                    cfg.patch_size * cfg.patch_size,
-                    0,
-                )?);
-            }
-            pathways.push(nets);
-        }
-        let sts_dim = config.sts_dim()?;
-        let sts = decode("sts".into(), file.sts, sts_dim, config.sts.context_depth)?;
-        if sts.is_some() && pathways.iter().flatten().any(Option::is_none) {
-            return Err(DeepSnapshotError::Invalid(
-                "the STS layer is trained but a patch layer is not".into(),
-            ));
-        }
-        let motion = pathways.pop().unwrap_or_default();
-        let pose = pathways.pop().unwrap_or_default();
-        Ok(Self {
-            config,
-            pose,
-            motion,
-            sts,
-            sequences_learned: file.sequences_learned,
-        })
-    }
 }
 
 /// One pass of the STS network over a sequence's inputs (context reset first); returns insertions and
@@ -741,108 +618,4 @@ fn learn_sts(
         removed += step.removed_nodes;
     }
     Ok((inserted, removed))
-}
-
-#[derive(Serialize, Deserialize)]
-struct DeepFile {
-    magic: String,
-    format_version: u32,
-    config: DeepConfig,
-    pose: Vec<Option<Vec<u8>>>,
-    motion: Vec<Option<Vec<u8>>>,
-    sts: Option<Vec<u8>>,
-    sequences_learned: u64,
-}
-
-#[derive(Deserialize)]
-struct Header {
-    magic: String,
-    format_version: u32,
-}
-
-/// What one pushed frame gave.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct StreamOutput {
-    /// This frame's STS look-up and label.
-    pub frame: FrameOutput,
-    /// The majority of the labels since the stream started (or was reset).
-    pub sequence_label: Option<u32>,
-    /// Its share of the labelled frames.
-    pub sequence_confidence: f64,
-}
-
-/// Frame-by-frame inference: push a frame, get its label and confidence. Gives the same labels as
-/// [`DeepModel::predict_sequence`] on the same frames.
-#[derive(Debug, Clone)]
-pub struct DeepStream<'m> {
-    model: &'m DeepModel,
-    previous: Option<Vec<f64>>,
-    state: Option<InferenceState>,
-    votes: Vec<u32>,
-    frame: usize,
-}
-
-impl DeepStream<'_> {
-    /// Starts a new sequence: forgets the previous frame, the STS context and the votes.
-    pub fn reset(&mut self) {
-        self.previous = None;
-        if let Some(s) = self.state.as_mut() {
-            s.reset();
-        }
-        self.votes.clear();
-        self.frame = 0;
-    }
-
-    /// Pushes one frame `(height, width)`. The first frame of a sequence has no motion and gives None.
-    pub fn push(&mut self, frame: ArrayView2<'_, f64>) -> DeepResult<Option<StreamOutput>> {
-        let model = self.model;
-        let pair = match &self.previous {
-            Some(previous) => {
-                let prev = ArrayView2::from_shape(frame.dim(), previous.as_slice())
-                    .map_err(|_| DeepDataError::TooFewFrames(1))?;
-                ndarray::stack(Axis(0), &[prev, frame]).map_err(|_| DeepDataError::FrameSize {
-                    height: frame.nrows(),
-                    width: frame.ncols(),
-                    expected_height: model.config.height,
-                    expected_width: model.config.width,
-                })?
-            }
-            None => {
-                // Check the first frame on its own (twice, to satisfy the two-frame rule).
-                let alone = ndarray::stack(Axis(0), &[frame, frame]).map_err(|_| {
-                    DeepDataError::FrameSize {
-                        height: frame.nrows(),
-                        width: frame.ncols(),
-                        expected_height: model.config.height,
-                        expected_width: model.config.width,
-                    }
-                })?;
-                model.check_frames(alone.view())?;
-                self.previous = Some(frame.iter().copied().collect());
-                self.frame = 1;
-                return Ok(None);
-            }
-        };
-        model.check_frames(pair.view())?;
-        let sts = model.sts.as_ref().ok_or(DeepDataError::Untrained)?;
-        let state = self.state.get_or_insert_with(|| sts.new_state());
-        let input = model.sts_inputs(pair.view())?;
-        let x = input.row(0).to_vec();
-        let bmu = sts.infer(state, &x).map_err(|source| DeepError::Network {
-            what: "sts".into(),
-            source,
-        })?;
-        let out = DeepModel::frame_output(sts, self.frame, bmu);
-        if let Some(l) = out.label {
-            self.votes.push(l);
-        }
-        let (sequence_label, sequence_confidence) = vote(self.votes.iter().copied());
-        self.previous = Some(frame.iter().copied().collect());
-        self.frame += 1;
-        Ok(Some(StreamOutput {
-            frame: out,
-            sequence_label,
-            sequence_confidence,
-        }))
-    }
 }

@@ -1,0 +1,415 @@
+//! `continual`: class-incremental learning without revisiting old data (the chapter's Section 5).
+//!
+//! Classes arrive one at a time; a model sees the training clips of class i (several passes) and never
+//! sees them again. After each step every class seen so far is tested: `R[i][j]` is the accuracy on the
+//! test clips of class j after step i. Reported: the average accuracy after the last step
+//! `ACC = mean_j R[T-1][j]`, backward transfer `BWT = mean_{j<T-1} (R[T-1][j] - R[j][j])` (Lopez-Paz &
+//! Ranzato 2017) and forgetting `F = mean_{j<T-1} max_{l<T-1} (R[l][j] - R[T-1][j])` (Chaudhry et al. 2018).
+//!
+//! Models:
+//! - **Skeletons, growing**: a two-layer GWR model written here (the hierarchy crate's architectures A and
+//!   B train in batch only, with no call that learns one sequence at a time): layer 1 a GWR on each frame's
+//!   pose-motion vector, layer 2 a Gamma-GWR (K = 2) on the sequence of layer-1 BMU weights that counts the
+//!   labels. A clip's label is the majority of its frames' layer-2 BMU labels.
+//! - **Images, growing**: `hierarchy::deep::DeepModel::learn_sequence` on the rendered silhouettes.
+//! - **Baseline**: `crate::baseline::Softmax` (multinomial logistic regression, SGD) on the same per-frame
+//!   features (for images: the deep model's pooled STS inputs as its patch layers give them at that
+//!   step), trained the same sequential way; a clip's label is the majority of its frames'.
+//!
+//! Labels: 0%, 25% or 50% of the training clips have their label missing (the growing model learns from
+//! them without counting; the softmax cannot use them) or wrong (replaced by another class drawn
+//! uniformly).
+
+use std::time::Instant;
+
+use anyhow::Result;
+use features::encode::{hip_relative, PoseScaling};
+use hierarchy::deep::{DeepConfig, DeepModel};
+use ndarray::{Array2, Array3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde_json::json;
+use som_core::{GammaGwr, GammaGwrParams, GrowingNetwork, Gwr, GwrParams, Network};
+
+use super::deep::{clip_sets, protocol_config, render_all, ClipSet};
+use super::{markdown_table, parallel_map, Context, Outcome, SummaryRow};
+use crate::baseline::Softmax;
+use crate::plot::{line_panels, Panel, Series, PALETTE};
+
+mod learn;
+mod model;
+mod report;
+mod select;
+
+use learn::*;
+pub use model::*;
+use report::*;
+use select::*;
+
+/// Runs the protocol.
+pub fn run(ctx: &Context) -> Result<Outcome> {
+    let passes = 2;
+    let mut tracks: Vec<Track> = Vec::new();
+    let mut md_data = String::new();
+    let deep_config: DeepConfig = protocol_config(ctx);
+    let mut sets: Vec<ClipSet> = clip_sets(ctx)?;
+    if ctx.quick {
+        // A smoke test: the first data set, its first 6 classes, three label conditions, the deep model
+        // with clean labels only.
+        sets.truncate(1);
+        for set in &mut sets {
+            set.classes.truncate(6);
+            set.clips.retain(|c| c.label < 6);
+            set.source.push_str(" (quick: the first 6 classes)");
+        }
+    }
+    let noises: Vec<Noise> = if ctx.quick {
+        vec![Noise::Clean, Noise::Missing(0.5), Noise::Wrong(0.5)]
+    } else {
+        NOISES.to_vec()
+    };
+    let mut prepared = Vec::new();
+    for set in &sets {
+        let labels: Vec<u32> = set.clips.iter().map(|c| c.label).collect();
+        let train_idx: Vec<usize> = (0..set.clips.len())
+            .filter(|&i| !set.clips[i].test)
+            .collect();
+        let test: Vec<(usize, u32)> = (0..set.clips.len())
+            .filter(|&i| set.clips[i].test)
+            .map(|i| (i, labels[i]))
+            .collect();
+        let features: Vec<Array2<f64>> = set
+            .clips
+            .iter()
+            .map(|c| pose_motion(&c.skeleton))
+            .collect::<Result<_>>()?;
+        let frames = render_all(set, deep_config.width, deep_config.height)?;
+        let (fit_idx, val_idx, val_split) = validation_split(set);
+        let val = val_idx.iter().map(|&i| (i, labels[i])).collect();
+        md_data.push_str(&format!(
+            "- {}: {}. Split: {}. Validation (for choosing settings): {} ({} fitting clips, {} \
+             validation clips).\n",
+            set.name,
+            set.source,
+            set.split,
+            val_split,
+            fit_idx.len(),
+            val_idx.len()
+        ));
+        let frame_counts = features.iter().map(Array2::nrows).collect();
+        prepared.push(Prepared {
+            features,
+            frames,
+            labels,
+            train_idx,
+            test,
+            fit_idx,
+            val,
+            frame_counts,
+        });
+    }
+    let classes_of: Vec<usize> = sets.iter().map(|s| s.classes.len()).collect();
+
+    // Validation: every candidate runs the sequential protocol on the fitting part of the training clips
+    // and is scored on the validation clips. The test clips are not used.
+    ctx.say("validation: two-layer GWR candidates");
+    let skel_cands = skeleton_candidates(passes);
+    let mut skel_scored = Vec::new();
+    for (name, settings) in &skel_cands {
+        let mut validation = Vec::new();
+        for (k, p) in prepared.iter().enumerate() {
+            let mut l = SkeletonGrowing {
+                features: &p.features,
+                model: TwoLayerGwr::with_settings(ctx.seed, settings.clone()),
+            };
+            let metrics = validate(&mut l, p, classes_of[k], passes, ctx.seed)?;
+            validation.push((sets[k].name.clone(), metrics));
+        }
+        let score =
+            validation.iter().map(|v| v.1.accuracy).sum::<f64>() / validation.len().max(1) as f64;
+        ctx.say(format!("  {name}: {validation:?}"));
+        skel_scored.push(Scored {
+            name: name.clone(),
+            setting: settings.describe(),
+            validation,
+            score,
+        });
+    }
+    let skel_choice = pick(&skel_scored);
+    let mut deep_cands = deep_candidates(&deep_config);
+    if ctx.quick {
+        deep_cands.truncate(2);
+    }
+    ctx.say("validation: deep candidates");
+    let jobs: Vec<(usize, usize)> = (0..prepared.len())
+        .flat_map(|k| (0..deep_cands.len()).map(move |c| (k, c)))
+        .collect();
+    let results = parallel_map(&jobs, &|&(k, c): &(usize, usize)| -> Result<Metrics> {
+        let p = &prepared[k];
+        let mut l = DeepLearner::new(&p.frames, &deep_cands[c].1)?;
+        validate(&mut l, p, classes_of[k], passes, ctx.seed)
+    });
+    let mut deep_scored: Vec<Scored> = deep_cands
+        .iter()
+        .map(|(name, s)| Scored {
+            name: name.clone(),
+            setting: s.describe(),
+            validation: Vec::new(),
+            score: 0.0,
+        })
+        .collect();
+    for (&(k, c), r) in jobs.iter().zip(results) {
+        deep_scored[c].validation.push((sets[k].name.clone(), r?));
+    }
+    for s in &mut deep_scored {
+        s.score = s.validation.iter().map(|v| v.1.accuracy).sum::<f64>()
+            / s.validation.len().max(1) as f64;
+        ctx.say(format!("  {}: {:?}", s.name, s.validation));
+    }
+    let deep_choice = pick(&deep_scored);
+    let skel_settings = skel_cands[skel_choice].1.clone();
+    let deep_settings = deep_cands[deep_choice].1.clone();
+
+    for (k, set) in sets.iter().enumerate() {
+        let p = &prepared[k];
+        let classes = classes_of[k];
+        for &noise in &noises {
+            let given = noise.apply(
+                &p.train_idx.iter().map(|&i| p.labels[i]).collect::<Vec<_>>(),
+                classes,
+                ctx.seed,
+            );
+            let train: Vec<(usize, u32, Option<u32>)> = p
+                .train_idx
+                .iter()
+                .zip(&given)
+                .map(|(&i, g)| (i, p.labels[i], *g))
+                .collect();
+            ctx.say(format!("{} {}", set.name, noise.name()));
+            // Every model learns the same training clips in the same order and is tested on the test clips.
+            let test_run = |learner: &mut dyn Learner| {
+                run_incremental(
+                    learner,
+                    &train,
+                    &p.test,
+                    classes,
+                    passes,
+                    ctx.seed,
+                    &p.frame_counts,
+                )
+            };
+            let mut variants = vec![(GROWING.to_string(), skel_settings.clone())];
+            if noise == Noise::Clean && skel_choice != 0 {
+                variants.push((format!("{GROWING}, {PREVIOUS}"), skel_cands[0].1.clone()));
+            }
+            for (model, settings) in variants {
+                let mut growing = SkeletonGrowing {
+                    features: &p.features,
+                    model: TwoLayerGwr::with_settings(ctx.seed, settings),
+                };
+                let run = test_run(&mut growing)?;
+                tracks.push(Track {
+                    data: format!("{} skeletons", set.name),
+                    model,
+                    noise,
+                    run,
+                });
+            }
+            let mut soft = SoftmaxOn {
+                features: &p.features,
+                model: Softmax::new(p.features[0].ncols(), 0.5, 0.0),
+                epochs: 2,
+            };
+            let run = test_run(&mut soft)?;
+            tracks.push(Track {
+                data: format!("{} skeletons", set.name),
+                model: "softmax (SGD)".into(),
+                noise,
+                run,
+            });
+            if ctx.quick && noise != Noise::Clean {
+                continue;
+            }
+            let mut variants = vec![(DEEP.to_string(), deep_settings.clone())];
+            if noise == Noise::Clean && deep_choice != 0 {
+                variants.push((format!("{DEEP}, {PREVIOUS}"), deep_cands[0].1.clone()));
+            }
+            for (model, settings) in variants {
+                let mut deep = DeepLearner::new(&p.frames, &settings)?;
+                let run = test_run(&mut deep)?;
+                tracks.push(Track {
+                    data: format!("{} silhouettes", set.name),
+                    model,
+                    noise,
+                    run,
+                });
+            }
+            if noise == Noise::Clean {
+                let mut ds = DeepSoftmax {
+                    frames: &p.frames,
+                    features: DeepModel::new(deep_config.clone())?,
+                    model: Softmax::new(1, 0.5, 0.0),
+                    epochs: 2,
+                };
+                let run = test_run(&mut ds)?;
+                tracks.push(Track {
+                    data: format!("{} silhouettes", set.name),
+                    model: "softmax (SGD) on deep features".into(),
+                    noise,
+                    run,
+                });
+            }
+        }
+    }
+    let selection = Selection {
+        skeleton: skel_scored,
+        skeleton_choice: skel_choice,
+        deep: deep_scored,
+        deep_choice,
+        skeleton_settings: skel_settings,
+        deep_settings,
+    };
+    write_results(
+        ctx,
+        &sets,
+        &tracks,
+        &md_data,
+        &deep_config,
+        passes,
+        &selection,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The choice puts near-zero BWT on every data set first, then ACC; without such a candidate, ACC.
+    #[test]
+    fn the_choice_puts_no_forgetting_first_then_accuracy() {
+        let scored = |name: &str, runs: &[(f64, f64)]| Scored {
+            name: name.into(),
+            setting: String::new(),
+            validation: runs
+                .iter()
+                .map(|&(accuracy, backward_transfer)| {
+                    (
+                        "set".to_string(),
+                        Metrics {
+                            accuracy,
+                            backward_transfer,
+                            forgetting: -backward_transfer,
+                        },
+                    )
+                })
+                .collect(),
+            score: runs.iter().map(|r| r.0).sum::<f64>() / runs.len() as f64,
+        };
+        let candidates = vec![
+            scored("previous", &[(0.85, -0.04), (0.62, -0.19)]),
+            scored("accurate, forgets", &[(0.89, -0.08), (0.79, -0.08)]),
+            scored("no forgetting", &[(0.85, -0.04), (0.74, -0.02)]),
+            scored("no forgetting, later tie", &[(0.85, -0.04), (0.74, -0.02)]),
+        ];
+        assert_eq!(pick(&candidates), 2);
+        assert_eq!(pick_by_accuracy(&candidates), 1);
+        // Nobody near zero on every set: ACC decides.
+        assert_eq!(pick(&candidates[..2]), 1);
+    }
+
+    #[test]
+    fn metrics_follow_the_definitions() {
+        let r = vec![vec![1.0], vec![0.5, 0.8], vec![0.25, 0.6, 0.9]];
+        let m = metrics(&r);
+        assert!((m.accuracy - (0.25 + 0.6 + 0.9) / 3.0).abs() < 1e-12);
+        assert!((m.backward_transfer - ((0.25 - 1.0) + (0.6 - 0.8)) / 2.0).abs() < 1e-12);
+        assert!((m.forgetting - ((1.0 - 0.25) + (0.8 - 0.6)) / 2.0).abs() < 1e-12);
+    }
+
+    /// Easy synthetic features: 4 classes, each a cluster of 6-dimensional frames with its own centre.
+    fn easy() -> (Vec<Array2<f64>>, Vec<u32>) {
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let mut xs = Vec::new();
+        let mut ys = Vec::new();
+        for i in 0..32 {
+            let class = (i % 4) as u32;
+            xs.push(Array2::from_shape_fn((12, 6), |(t, d)| {
+                let centre = if d == class as usize { 0.8 } else { 0.1 };
+                centre + 0.02 * (t as f64 * 0.3).sin() + 0.03 * rng.random::<f64>()
+            }));
+            ys.push(class);
+        }
+        (xs, ys)
+    }
+
+    #[test]
+    fn the_growing_model_keeps_old_classes_and_the_softmax_forgets() {
+        let (xs, ys) = easy();
+        let train: Vec<(usize, u32, Option<u32>)> =
+            (0..24).map(|i| (i, ys[i], Some(ys[i]))).collect();
+        let test: Vec<(usize, u32)> = (24..32).map(|i| (i, ys[i])).collect();
+        let mut growing = SkeletonGrowing {
+            features: &xs,
+            model: TwoLayerGwr::new(1, 2),
+        };
+        let counts: Vec<usize> = xs.iter().map(Array2::nrows).collect();
+        let g = run_incremental(&mut growing, &train, &test, 4, 2, 1, &counts).unwrap();
+        let mut soft = SoftmaxOn {
+            features: &xs,
+            model: Softmax::new(6, 0.5, 0.0),
+            epochs: 2,
+        };
+        let s = run_incremental(&mut soft, &train, &test, 4, 2, 1, &counts).unwrap();
+        assert!(g.metrics.accuracy > 0.9, "growing ACC {:?}", g.metrics);
+        assert!(
+            g.metrics.backward_transfer > -0.1,
+            "growing {:?}",
+            g.metrics
+        );
+        assert!(
+            s.metrics.backward_transfer < -0.5,
+            "softmax {:?}",
+            s.metrics
+        );
+        // Each class is learned when it arrives.
+        assert!(s.matrix.iter().enumerate().all(|(i, row)| row[i] > 0.9));
+        // The diagnosis: only the growing model has one; node counts follow insertions and removals.
+        assert!(s.diagnosis.is_none());
+        let d = g.diagnosis.as_ref().expect("growing model diagnosis");
+        assert_eq!(d.steps.len(), 4);
+        for layer in 0..2 {
+            let mut nodes = 2;
+            for st in &d.steps {
+                let gr = &st.growth[layer];
+                nodes += gr.inserted.unwrap() - gr.removed.unwrap();
+                assert_eq!(gr.nodes, nodes, "layer {layer} step {}", st.class);
+            }
+        }
+        assert!(d.steps.iter().all(|st| st.new_test_frames == 2 * 12));
+        assert!(d.steps.iter().all(|st| st.train_frames == 6 * 12));
+        assert!(d.old_frames_lost <= d.old_frames_right);
+        assert_eq!(
+            d.old_frames_lost,
+            d.lost_label_flip_same_bmu + d.lost_to_newer_node + d.lost_to_older_node
+        );
+        assert!(d.insertion_distance > 0.0 && d.identity_exact);
+    }
+
+    #[test]
+    fn label_noise_hits_the_requested_share() {
+        let labels: Vec<u32> = (0..400).map(|i| i % 4).collect();
+        let missing = Noise::Missing(0.25).apply(&labels, 4, 1);
+        let share = missing.iter().filter(|l| l.is_none()).count() as f64 / 400.0;
+        assert!((share - 0.25).abs() < 0.06, "{share}");
+        let wrong = Noise::Wrong(0.5).apply(&labels, 4, 1);
+        let share = wrong
+            .iter()
+            .zip(&labels)
+            .filter(|(g, l)| **g != Some(**l))
+            .count() as f64
+            / 400.0;
+        assert!((share - 0.5).abs() < 0.07, "{share}");
+        assert!(wrong.iter().all(|g| g.is_some_and(|l| l < 4)));
+        assert_eq!(Noise::Clean.apply(&labels, 4, 1)[5], Some(1));
+    }
+}
