@@ -13,7 +13,7 @@
 //! field and the stream goes on. With a file, a readable line per frame (or JSON with `--json`) and a
 //! verdict per repetition.
 
-use std::io::{BufRead, Write};
+use std::io::{BufRead, Read as _, Write};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -43,10 +43,15 @@ pub struct AssessCmd {
     /// Use the chapter's fixed f_T instead of the calibrated threshold.
     #[arg(long)]
     pub fixed_threshold: bool,
-    /// Include the predicted continuation (this many steps, hip-relative joint positions) in the JSON.
-    #[arg(long, default_value_t = 0)]
+    /// Include the predicted continuation (this many steps, hip-relative joint positions) in the JSON;
+    /// 0 to 1000 (the chapter draws 30 and looks 100 ahead).
+    #[arg(long, default_value_t = 0,
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(0..=MAX_PREDICT as u64))]
     pub predict: usize,
 }
+
+/// The most steps `--predict` accepts.
+pub const MAX_PREDICT: usize = 1000;
 
 /// `bench-eval assess-train`.
 #[derive(Debug, Clone, Args)]
@@ -55,7 +60,7 @@ pub struct AssessTrainCmd {
     #[arg(long, default_value = "ui-prmd")]
     pub dataset: String,
     /// Movement number (UI-PRMD 1-10, 1 = deep squat; synthetic 1 = squat, 2 = shoulder abduction).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=99))]
     pub movement: u32,
     /// Train on this person only (a single-subject model); without it, on every person (multi-subject).
     #[arg(long)]
@@ -63,8 +68,9 @@ pub struct AssessTrainCmd {
     /// Leave this person out of training (e.g. to test a multi-subject model on them).
     #[arg(long)]
     pub exclude_subject: Option<u32>,
-    /// Hold out the last N correct repetitions of each trained person (not trained on).
-    #[arg(long, default_value_t = 1)]
+    /// Hold out the last N correct repetitions of each trained person (not trained on); 0 to 1000.
+    #[arg(long, default_value_t = 1,
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(0..=1000))]
     pub holdout: usize,
     /// Where to save the model.
     #[arg(long)]
@@ -168,19 +174,24 @@ pub fn run_assess_train(cmd: &AssessTrainCmd) -> Result<TrainSummary> {
     if train.is_empty() {
         bail!("no correct repetitions to train on for these options");
     }
+    if let (Some(path), true) = (&cmd.export_csv, export.is_empty()) {
+        bail!(
+            "--export-csv {}: nothing to export; the export holds the repetitions of one person (give \
+             --subject N for that person's held-out and incorrect repetitions, or --exclude-subject N \
+             for all of that person's repetitions)",
+            path.display()
+        );
+    }
     let params = protocol_params(cmd.seed, false);
     let start = Instant::now();
     let model = AssessmentModel::fit_grouped(&params, &train, &groups, &data.unit)?;
     let seconds = start.elapsed().as_secs_f64();
     let bytes = model.to_bytes()?;
-    std::fs::write(&cmd.out, bytes).with_context(|| format!("writing {}", cmd.out.display()))?;
+    crate::output::write_file(&cmd.out, &bytes)?;
     let exported = match &cmd.export_csv {
         None => None,
         Some(path) => {
-            let mut file = std::io::BufWriter::new(
-                std::fs::File::create(path)
-                    .with_context(|| format!("creating {}", path.display()))?,
-            );
+            let mut file = Vec::new();
             let mut ids = Vec::new();
             for (i, r) in export.iter().enumerate() {
                 let id = format!(
@@ -198,7 +209,7 @@ pub fn run_assess_train(cmd: &AssessTrainCmd) -> Result<TrainSummary> {
                 write_skeleton_csv(&mut file, i == 0, &id, r.subject, &label, &r.skeleton)?;
                 ids.push(id);
             }
-            file.flush()?;
+            crate::output::write_file(path, &file)?;
             Some((path.display().to_string(), ids))
         }
     };
@@ -313,10 +324,21 @@ fn text_line(sequence: &str, f: &FrameFeedback, threshold: f64, unit: &str) -> S
     );
     let mut off: Vec<_> = f.joints.iter().filter(|j| j.off).collect();
     off.sort_by(|a, b| b.error.total_cmp(&a.error));
+    // Centimetres read best for body corrections, whatever unit the model's positions are in.
+    let (scale, shown) = match unit {
+        "m" => (100.0, "cm"),
+        "cm" => (1.0, "cm"),
+        "mm" => (0.1, "cm"),
+        other => (1.0, other),
+    };
     for j in off.iter().take(3) {
         s.push_str(&format!(
-            "; {} off by {:.1} {unit}, move ({:+.1}, {:+.1}, {:+.1})",
-            j.joint, j.error, j.correction[0], j.correction[1], j.correction[2]
+            "; {} off by {:.1} {shown}, move ({:+.1}, {:+.1}, {:+.1}) {shown}",
+            j.joint,
+            j.error * scale,
+            j.correction[0] * scale,
+            j.correction[1] * scale,
+            j.correction[2] * scale
         ));
     }
     s
@@ -358,6 +380,50 @@ pub fn load_model(path: &Path) -> Result<AssessmentModel> {
     AssessmentModel::from_bytes(&bytes).with_context(|| format!("loading {}", path.display()))
 }
 
+/// The longest input line `assess` accepts (a frame of 25 joints is about 1 KB).
+pub const MAX_LINE_BYTES: usize = 64 * 1024;
+
+/// Reads one line into `raw` (at most [`MAX_LINE_BYTES`]; a longer one is read to its end and dropped):
+/// `None` at the end of the input, `Some(Err(why))` for a line that is too long or not UTF-8, so that a
+/// live stream can report it and go on.
+fn read_line<R: BufRead>(
+    input: &mut R,
+    raw: &mut Vec<u8>,
+) -> std::io::Result<Option<std::result::Result<String, String>>> {
+    raw.clear();
+    let read = input
+        .by_ref()
+        .take(MAX_LINE_BYTES as u64 + 1)
+        .read_until(b'\n', raw)?;
+    if read == 0 {
+        return Ok(None);
+    }
+    if raw.len() > MAX_LINE_BYTES && raw.last() != Some(&b'\n') {
+        // Skip the rest of the line without keeping it.
+        let mut rest = Vec::new();
+        loop {
+            rest.clear();
+            let n = input
+                .by_ref()
+                .take(MAX_LINE_BYTES as u64)
+                .read_until(b'\n', &mut rest)?;
+            if n == 0 || rest.last() == Some(&b'\n') {
+                break;
+            }
+        }
+        return Ok(Some(Err(format!(
+            "line longer than {MAX_LINE_BYTES} bytes (a frame is one line of comma-separated numbers)"
+        ))));
+    }
+    Ok(Some(match std::str::from_utf8(raw) {
+        Ok(text) => Ok(text.trim_end_matches(['\n', '\r']).to_string()),
+        Err(error) => Err(format!(
+            "not UTF-8 text (byte {} of the line)",
+            error.valid_up_to() + 1
+        )),
+    }))
+}
+
 /// Runs `assess`, writing to `out`; returns the per-frame latency (parse + assess + output of a frame).
 pub fn run_assess<R: BufRead, W: Write>(cmd: &AssessCmd, input: R, out: &mut W) -> Result<Latency> {
     let mut model = load_model(&cmd.model)?;
@@ -396,9 +462,23 @@ pub fn run_assess<R: BufRead, W: Write>(cmd: &AssessCmd, input: R, out: &mut W) 
         }
         Ok(())
     };
-    for (index, line) in input.lines().enumerate() {
-        let line_number = index + 1;
-        let line = line.with_context(|| format!("{}: reading line {line_number}", cmd.input))?;
+    let mut input = input;
+    let mut raw = Vec::new();
+    let mut line_number = 0;
+    loop {
+        line_number += 1;
+        let line = match read_line(&mut input, &mut raw)
+            .with_context(|| format!("{source}: reading line {line_number}"))?
+        {
+            None => break,
+            Some(Ok(line)) => line,
+            Some(Err(problem)) if live => {
+                writeln!(out, "{}", json!({"line": line_number, "error": problem}))?;
+                out.flush()?;
+                continue;
+            }
+            Some(Err(problem)) => bail!("{source} line {line_number}: {problem}"),
+        };
         if line.trim().is_empty() {
             continue;
         }
@@ -484,10 +564,14 @@ pub fn run_assess_stdio(cmd: &AssessCmd) -> Result<()> {
             std::fs::File::open(&cmd.input).with_context(|| format!("opening {}", cmd.input))?;
         run_assess(cmd, std::io::BufReader::new(file), &mut out)?
     };
-    eprintln!(
-        "latency per frame (parse, assess, write): mean {:.1} us, median {:.1} us, p99 {:.1} us, max {:.1} us over {} frames",
-        latency.mean_us, latency.median_us, latency.p99_us, latency.max_us, latency.frames
-    );
+    if latency.frames == 0 {
+        eprintln!("no frames assessed: the input had a header but no data rows");
+    } else {
+        eprintln!(
+            "latency per frame (parse, assess, write): mean {:.1} us, median {:.1} us, p99 {:.1} us, max {:.1} us over {} frames",
+            latency.mean_us, latency.median_us, latency.p99_us, latency.max_us, latency.frames
+        );
+    }
     Ok(())
 }
 

@@ -40,23 +40,6 @@ pub fn read_config(path: &Path) -> Result<NetworkConfig> {
     toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
 }
 
-/// Writes `bytes` to `path` atomically (a temporary file renamed into place), so a failed write never
-/// leaves a corrupt model where a good one was.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    let tmp = dir.join(format!(
-        ".{}.tmp",
-        path.file_name().and_then(|n| n.to_str()).unwrap_or("model")
-    ));
-    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path)
-        .with_context(|| format!("moving {} to {}", tmp.display(), path.display()))
-}
-
 /// Loads a saved network, naming the file in errors.
 pub fn load_model(path: &Path) -> Result<Network> {
     let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
@@ -101,7 +84,11 @@ pub fn run_train(args: &TrainArgs) -> Result<serde_json::Value> {
     let show = args
         .progress
         .unwrap_or_else(|| std::io::stderr().is_terminal() && total >= 50_000);
-    let bar = show.then(|| {
+    // On a terminal a bar; elsewhere (a log file, CI) a plain line at most once a second and at the end
+    // of every epoch, so that `--progress` always shows something.
+    let terminal = std::io::stderr().is_terminal();
+    let mut last_line = Instant::now();
+    let bar = (show && terminal).then(|| {
         let bar = indicatif::ProgressBar::new(total);
         bar.set_style(
             indicatif::ProgressStyle::with_template(
@@ -122,9 +109,20 @@ pub fn run_train(args: &TrainArgs) -> Result<serde_json::Value> {
             ..TrainOptions::default()
         },
         &mut |p| {
+            let position = ((p.epoch - 1) * rows + p.samples) as u64;
             if let Some(b) = &bar {
-                b.set_position(((p.epoch - 1) * rows + p.samples) as u64);
+                b.set_position(position);
                 b.set_message(format!("epoch {}/{}, {} nodes", p.epoch, p.epochs, p.nodes));
+            } else if show && (last_line.elapsed().as_secs_f64() >= 1.0 || p.samples == rows) {
+                last_line = Instant::now();
+                eprintln!(
+                    "train: {position}/{total} samples ({:.0}%), epoch {}/{}, {} nodes, {:.1} s",
+                    100.0 * position as f64 / total.max(1) as f64,
+                    p.epoch,
+                    p.epochs,
+                    p.nodes,
+                    start.elapsed().as_secs_f64()
+                );
             }
         },
     )
@@ -135,7 +133,7 @@ pub fn run_train(args: &TrainArgs) -> Result<serde_json::Value> {
     }
     let quantization_error = net.quantization_error(table.data.view())?;
     let bytes = net.to_snapshot()?;
-    write_atomic(&args.out, &bytes)?;
+    crate::output::write_file(&args.out, &bytes)?;
     Ok(json!({
         "network": net.kind().name(),
         "nodes": net.node_count(),

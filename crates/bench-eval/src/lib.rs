@@ -8,6 +8,7 @@ pub mod assess_cli;
 pub mod baseline;
 pub mod commands;
 pub mod metrics;
+pub mod output;
 pub mod plot;
 pub mod protocols;
 pub mod render;

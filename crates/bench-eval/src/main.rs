@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::{anyhow, Result};
+use anyhow::{anyhow, Context as _, Result};
 use bench_eval::commands::{run_inspect, run_predict, run_train, TrainArgs};
 use bench_eval::protocols::{self, Context};
 use clap::{Args, Parser, Subcommand};
@@ -117,8 +117,9 @@ struct TrainCmd {
     /// Label column (0-based index or 'last'); its text labels the samples, empty = unlabelled.
     #[arg(long)]
     label_column: Option<LabelColumn>,
-    /// Passes over the data.
-    #[arg(long, default_value_t = 1)]
+    /// Passes over the data, 1 to 1,000,000.
+    #[arg(long, default_value_t = 1,
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1_000_000))]
     epochs: usize,
     /// Seed of the initialisation.
     #[arg(long, default_value_t = 0)]
@@ -274,33 +275,60 @@ impl ParamFlags {
 
 fn print_survey(root: Option<PathBuf>) -> Result<()> {
     let Some(root) = root else {
-        println!("SOM_DATASETS is not set and no --dir was given: no real dataset is found.");
-        println!("Protocols then run on embedded Iris and on the synthetic motion generator.");
+        bench_eval::outln!(
+            "SOM_DATASETS is not set and no --dir was given: no real dataset is found."
+        );
+        bench_eval::outln!(
+            "Protocols then run on embedded Iris and on the synthetic motion generator."
+        );
         for id in datasets::DatasetId::ALL {
-            println!("  {:<14} missing; {}", id.name(), id.how_to_get());
+            bench_eval::outln!("  {:<14} missing; {}", id.name(), id.how_to_get());
         }
         return Ok(());
     };
-    println!("dataset root: {}", root.display());
+    if !root.is_dir() {
+        anyhow::bail!(
+            "dataset root {} is not a folder (give the folder that holds cad60/, ui-prmd/, ...)",
+            root.display()
+        );
+    }
+    bench_eval::outln!("dataset root: {}", root.display());
+    let mut unreadable = Vec::new();
     for status in datasets::survey(&root) {
+        if status.found && status.counts.is_none() {
+            unreadable.push(status.name.clone());
+        }
         match (&status.counts, status.found) {
-            (Some(c), _) => println!(
+            (Some(c), _) => bench_eval::outln!(
                 "  {:<14} found: {} sequences, {} frames, {} subjects, {} labels, {} skipped",
-                status.name, c.sequences, c.frames, c.subjects, c.labels, c.skipped
+                status.name,
+                c.sequences,
+                c.frames,
+                c.subjects,
+                c.labels,
+                c.skipped
             ),
-            (None, true) => println!(
+            (None, true) => bench_eval::outln!(
                 "  {:<14} found at {} but could not be read",
                 status.name,
                 status.path.display()
             ),
-            (None, false) => println!("  {:<14} missing; {}", status.name, status.how_to_get),
+            (None, false) => {
+                bench_eval::outln!("  {:<14} missing; {}", status.name, status.how_to_get)
+            }
         }
         for problem in status.problems.iter().take(5) {
-            println!("      {problem}");
+            bench_eval::outln!("      {problem}");
         }
         if status.problems.len() > 5 {
-            println!("      ... and {} more", status.problems.len() - 5);
+            bench_eval::outln!("      ... and {} more", status.problems.len() - 5);
         }
+    }
+    if !unreadable.is_empty() {
+        anyhow::bail!(
+            "found but could not be read: {} (the messages above name the file and line)",
+            unreadable.join(", ")
+        );
     }
     Ok(())
 }
@@ -312,7 +340,7 @@ fn check_manifests(root: Option<PathBuf>) -> Result<()> {
     let reports = datasets::manifest::verify_all(&root)?;
     let mut bad = 0;
     for (name, report) in &reports {
-        println!(
+        bench_eval::outln!(
             "{name:<14} {} files match, {} mismatched, {} missing, {} name-only entries present",
             report.ok,
             report.mismatched.len(),
@@ -320,15 +348,15 @@ fn check_manifests(root: Option<PathBuf>) -> Result<()> {
             report.unhashed_present
         );
         for f in report.mismatched.iter().take(5) {
-            println!("    mismatch: {f}");
+            bench_eval::outln!("    mismatch: {f}");
         }
         for f in report.missing.iter().take(5) {
-            println!("    missing: {f}");
+            bench_eval::outln!("    missing: {f}");
         }
         bad += (!report.is_ok()) as usize;
     }
     if reports.is_empty() {
-        println!(
+        bench_eval::outln!(
             "no dataset folder with a manifest found under {}",
             root.display()
         );
@@ -364,14 +392,14 @@ fn run() -> Result<()> {
                 out: cmd.out,
                 progress: cmd.progress.then_some(true),
             };
-            println!("{}", serde_json::to_string_pretty(&run_train(&args)?)?);
+            bench_eval::outln!("{}", serde_json::to_string_pretty(&run_train(&args)?)?);
         }
         Command::Inspect { model, json } => {
             let v = run_inspect(&model, json)?;
             if json {
-                println!("{}", serde_json::to_string(&v)?);
+                bench_eval::outln!("{}", serde_json::to_string(&v)?);
             } else {
-                println!("{}", serde_json::to_string_pretty(&v)?);
+                bench_eval::outln!("{}", serde_json::to_string_pretty(&v)?);
             }
         }
         Command::Predict {
@@ -393,7 +421,7 @@ fn run() -> Result<()> {
         }
         Command::Protocols => {
             for p in protocols::registry() {
-                println!("{:<24} {}", p.id, p.title);
+                bench_eval::outln!("{:<24} {}", p.id, p.title);
             }
         }
         Command::Run(cmd) => {
@@ -413,21 +441,27 @@ fn run() -> Result<()> {
             let (outcome, secs) = protocols::run_one(&p, &ctx)?;
             eprintln!("{} done in {secs:.1} s", p.id);
             for r in &outcome.rows {
-                println!(
+                bench_eval::outln!(
                     "{}: {} = {} (chapter: {}; data: {})",
-                    r.protocol, r.measure, r.ours, r.chapter, r.data
+                    r.protocol,
+                    r.measure,
+                    r.ours,
+                    r.chapter,
+                    r.data
                 );
             }
             if let Some(path) = cmd.json {
-                std::fs::write(&path, serde_json::to_string_pretty(&outcome.metrics)?)
-                    .map_err(|e| anyhow!("writing {}: {e}", path.display()))?;
+                bench_eval::output::write_file(
+                    &path,
+                    serde_json::to_string_pretty(&outcome.metrics)?,
+                )?;
             }
         }
         Command::Render(cmd) => bench_eval::render::run_render(&cmd)?,
         Command::Assess(cmd) => bench_eval::assess_cli::run_assess_stdio(&cmd)?,
         Command::AssessTrain(cmd) => {
             let summary = bench_eval::assess_cli::run_assess_train(&cmd)?;
-            println!("{}", serde_json::to_string_pretty(&summary)?);
+            bench_eval::outln!("{}", serde_json::to_string_pretty(&summary)?);
         }
         Command::RunAll(cmd) => {
             let ctx = context(&cmd.opts);
@@ -464,8 +498,12 @@ fn run() -> Result<()> {
 }
 
 fn main() -> ExitCode {
-    match run() {
+    let result = run().and_then(|()| {
+        std::io::Write::flush(&mut std::io::stdout()).context("writing to standard output")
+    });
+    match result {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if bench_eval::output::is_broken_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::FAILURE

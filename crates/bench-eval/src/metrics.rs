@@ -173,76 +173,79 @@ impl ConfusionMatrix {
         let cell = 46u32;
         let label_w = 230u32;
         let (w, h) = (label_w + cell * n as u32 + 20, 60 + cell * n as u32 + 200);
-        let root = BitMapBackend::new(path, (w, h)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
-        let font = crate::plot::FONT_FAMILY;
-        root.draw(&Text::new(
-            title.to_string(),
-            (10, 12),
-            (font, 20).into_font().color(&BLACK),
-        ))
-        .map_err(|e| anyhow!("{e}"))?;
-        let top = 50i32;
-        for (t, row) in self.counts.iter().enumerate() {
-            let support: u64 = row.iter().sum::<u64>() + self.unassigned[t];
-            for (p, &c) in row.iter().enumerate() {
-                let share = if support > 0 {
-                    c as f64 / support as f64
-                } else {
-                    0.0
-                };
-                let x0 = label_w as i32 + (p as u32 * cell) as i32;
-                let y0 = top + (t as u32 * cell) as i32;
-                let shade = (255.0 * (1.0 - share)) as u8;
-                let color = RGBColor(shade, shade, 255);
-                root.draw(&Rectangle::new(
-                    [(x0, y0), (x0 + cell as i32, y0 + cell as i32)],
-                    color.filled(),
-                ))
-                .map_err(|e| anyhow!("{e}"))?;
-                root.draw(&Rectangle::new(
-                    [(x0, y0), (x0 + cell as i32, y0 + cell as i32)],
-                    RGBColor(200, 200, 200),
-                ))
-                .map_err(|e| anyhow!("{e}"))?;
-                if c > 0 {
-                    let text_color = if share > 0.5 { WHITE } else { BLACK };
-                    root.draw(&Text::new(
-                        format!("{:.0}", 100.0 * share),
-                        (x0 + 10, y0 + 15),
-                        (font, 14).into_font().color(&text_color),
+        let mut buffer = crate::output::rgb_buffer(w, h);
+        {
+            let root = BitMapBackend::with_buffer(&mut buffer, (w, h)).into_drawing_area();
+            root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+            let font = crate::plot::FONT_FAMILY;
+            root.draw(&Text::new(
+                title.to_string(),
+                (10, 12),
+                (font, 20).into_font().color(&BLACK),
+            ))
+            .map_err(|e| anyhow!("{e}"))?;
+            let top = 50i32;
+            for (t, row) in self.counts.iter().enumerate() {
+                let support: u64 = row.iter().sum::<u64>() + self.unassigned[t];
+                for (p, &c) in row.iter().enumerate() {
+                    let share = if support > 0 {
+                        c as f64 / support as f64
+                    } else {
+                        0.0
+                    };
+                    let x0 = label_w as i32 + (p as u32 * cell) as i32;
+                    let y0 = top + (t as u32 * cell) as i32;
+                    let shade = (255.0 * (1.0 - share)) as u8;
+                    let color = RGBColor(shade, shade, 255);
+                    root.draw(&Rectangle::new(
+                        [(x0, y0), (x0 + cell as i32, y0 + cell as i32)],
+                        color.filled(),
                     ))
                     .map_err(|e| anyhow!("{e}"))?;
+                    root.draw(&Rectangle::new(
+                        [(x0, y0), (x0 + cell as i32, y0 + cell as i32)],
+                        RGBColor(200, 200, 200),
+                    ))
+                    .map_err(|e| anyhow!("{e}"))?;
+                    if c > 0 {
+                        let text_color = if share > 0.5 { WHITE } else { BLACK };
+                        root.draw(&Text::new(
+                            format!("{:.0}", 100.0 * share),
+                            (x0 + 10, y0 + 15),
+                            (font, 14).into_font().color(&text_color),
+                        ))
+                        .map_err(|e| anyhow!("{e}"))?;
+                    }
                 }
+                root.draw(&Text::new(
+                    short(&self.classes[t]),
+                    (6, top + (t as u32 * cell) as i32 + 15),
+                    (font, 14).into_font().color(&BLACK),
+                ))
+                .map_err(|e| anyhow!("{e}"))?;
+            }
+            let bottom = top + (n as u32 * cell) as i32 + 8;
+            for (p, name) in self.classes.iter().enumerate() {
+                let x = label_w as i32 + (p as u32 * cell) as i32 + cell as i32 / 2 - 6;
+                root.draw(&Text::new(
+                    short(name),
+                    (x, bottom),
+                    (font, 14)
+                        .into_font()
+                        .transform(FontTransform::Rotate90)
+                        .color(&BLACK),
+                ))
+                .map_err(|e| anyhow!("{e}"))?;
             }
             root.draw(&Text::new(
-                short(&self.classes[t]),
-                (6, top + (t as u32 * cell) as i32 + 15),
-                (font, 14).into_font().color(&BLACK),
+                "rows: true class, columns: predicted (% of the row)".to_string(),
+                (10, h as i32 - 20),
+                (font, 13).into_font().color(&BLACK),
             ))
             .map_err(|e| anyhow!("{e}"))?;
+            root.present().map_err(|e| anyhow!("{e}"))?;
         }
-        let bottom = top + (n as u32 * cell) as i32 + 8;
-        for (p, name) in self.classes.iter().enumerate() {
-            let x = label_w as i32 + (p as u32 * cell) as i32 + cell as i32 / 2 - 6;
-            root.draw(&Text::new(
-                short(name),
-                (x, bottom),
-                (font, 14)
-                    .into_font()
-                    .transform(FontTransform::Rotate90)
-                    .color(&BLACK),
-            ))
-            .map_err(|e| anyhow!("{e}"))?;
-        }
-        root.draw(&Text::new(
-            "rows: true class, columns: predicted (% of the row)".to_string(),
-            (10, h as i32 - 20),
-            (font, 13).into_font().color(&BLACK),
-        ))
-        .map_err(|e| anyhow!("{e}"))?;
-        root.present().map_err(|e| anyhow!("{e}"))?;
-        Ok(())
+        crate::output::write_png(path, w, h, buffer)
     }
 }
 

@@ -101,52 +101,55 @@ pub fn line_panels(
     height: u32,
 ) -> Result<()> {
     ensure_font();
-    let root = BitMapBackend::new(path, (width, height)).into_drawing_area();
-    root.fill(&WHITE)
-        .map_err(|e| anyhow!("{}: {e}", path.display()))?;
-    let root = root
-        .titled(title, (FONT_FAMILY, 24).into_font())
-        .map_err(|e| anyhow!("{}: {e}", path.display()))?;
-    let areas = root.split_evenly((1, panels.len().max(1)));
-    for (panel, area) in panels.iter().zip(areas.iter()) {
-        let ((x0, x1), (y0, y1)) = bounds(panel);
-        let mut chart = ChartBuilder::on(area)
-            .caption(&panel.title, (FONT_FAMILY, 18))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
-            .build_cartesian_2d(x0..x1, y0..y1)
+    let mut buffer = crate::output::rgb_buffer(width, height);
+    {
+        let root = BitMapBackend::with_buffer(&mut buffer, (width, height)).into_drawing_area();
+        root.fill(&WHITE)
             .map_err(|e| anyhow!("{}: {e}", path.display()))?;
-        chart
-            .configure_mesh()
-            .x_desc(&panel.x_label)
-            .y_desc(&panel.y_label)
-            .label_style((FONT_FAMILY, 14))
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw()
+        let root = root
+            .titled(title, (FONT_FAMILY, 24).into_font())
             .map_err(|e| anyhow!("{}: {e}", path.display()))?;
-        for s in &panel.series {
-            let color = s.color;
+        let areas = root.split_evenly((1, panels.len().max(1)));
+        for (panel, area) in panels.iter().zip(areas.iter()) {
+            let ((x0, x1), (y0, y1)) = bounds(panel);
+            let mut chart = ChartBuilder::on(area)
+                .caption(&panel.title, (FONT_FAMILY, 18))
+                .margin(12)
+                .x_label_area_size(40)
+                .y_label_area_size(60)
+                .build_cartesian_2d(x0..x1, y0..y1)
+                .map_err(|e| anyhow!("{}: {e}", path.display()))?;
             chart
-                .draw_series(LineSeries::new(
-                    s.points.iter().copied(),
-                    color.stroke_width(2),
-                ))
-                .map_err(|e| anyhow!("{}: {e}", path.display()))?
-                .label(&s.name)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                });
+                .configure_mesh()
+                .x_desc(&panel.x_label)
+                .y_desc(&panel.y_label)
+                .label_style((FONT_FAMILY, 14))
+                .light_line_style(RGBColor(235, 235, 235))
+                .draw()
+                .map_err(|e| anyhow!("{}: {e}", path.display()))?;
+            for s in &panel.series {
+                let color = s.color;
+                chart
+                    .draw_series(LineSeries::new(
+                        s.points.iter().copied(),
+                        color.stroke_width(2),
+                    ))
+                    .map_err(|e| anyhow!("{}: {e}", path.display()))?
+                    .label(&s.name)
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                    });
+            }
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font((FONT_FAMILY, 14))
+                .draw()
+                .map_err(|e| anyhow!("{}: {e}", path.display()))?;
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font((FONT_FAMILY, 14))
-            .draw()
+        root.present()
             .map_err(|e| anyhow!("{}: {e}", path.display()))?;
     }
-    root.present()
-        .map_err(|e| anyhow!("{}: {e}", path.display()))?;
-    Ok(())
+    crate::output::write_png(path, width, height, buffer)
 }

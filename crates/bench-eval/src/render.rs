@@ -28,8 +28,6 @@
 //! endlessly looping animated GIF of at most [`GIF_MAX_FRAMES`] frames (longer sequences are subsampled
 //! evenly; the frame delay keeps real time).
 
-use std::fs::File;
-use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
 use anyhow::{anyhow, bail, Context as _, Result};
@@ -559,16 +557,11 @@ fn side_by_side(panels: &[RgbImage]) -> Result<RgbImage> {
     Ok(strip)
 }
 
-fn write_file(
-    out: &Path,
-    write: impl FnOnce(BufWriter<File>) -> features::Result<()>,
-) -> Result<()> {
-    if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(parent)
-            .with_context(|| format!("creating the folder {}", parent.display()))?;
-    }
-    let file = File::create(out).with_context(|| format!("creating {}", out.display()))?;
-    write(BufWriter::new(file)).with_context(|| format!("writing {}", out.display()))
+/// Encodes into memory, then writes atomically: a failed write leaves an existing picture as it was.
+fn write_file(out: &Path, encode: impl FnOnce(&mut Vec<u8>) -> features::Result<()>) -> Result<()> {
+    let mut bytes = Vec::new();
+    encode(&mut bytes).with_context(|| format!("encoding {}", out.display()))?;
+    crate::output::write_file(out, bytes)
 }
 
 /// Draws what `args` asks for and writes it to `args.out` (see the module documentation).
@@ -717,7 +710,7 @@ pub fn run_render(cmd: &RenderCmd) -> Result<()> {
             many.last().copied().unwrap_or(0)
         ),
     };
-    println!(
+    crate::outln!(
         "wrote {} ({} x {} pixels): {} {}{}, {frames} of {}; {} joint positions filled; from {}",
         r.out.display(),
         r.width,

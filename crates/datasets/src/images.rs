@@ -37,7 +37,7 @@ pub(crate) fn read_frames(
 ) -> Result<(Array3<u8>, Vec<u32>), LoadError> {
     let io_error = |source| LoadError::Io {
         file: display_path(dir, folder),
-        source,
+        error: source,
     };
     let mut numbered = Vec::new();
     for entry in std::fs::read_dir(folder).map_err(io_error)? {
@@ -70,7 +70,7 @@ pub(crate) fn read_frames(
         }
         let bytes = std::fs::read(path).map_err(|source| LoadError::Io {
             file: display.clone(),
-            source,
+            error: source,
         })?;
         let image = image::load_from_memory_with_format(&bytes, image::ImageFormat::Png)
             .map_err(|error| LoadError::Format {

@@ -277,14 +277,14 @@ pub enum LoadError {
         /// What to install, and where to get it.
         how_to_get: String,
     },
-    /// A file could not be read.
-    #[error("{file}: {source}")]
+    /// A file could not be read. (The operating system's message is part of this one's, not a separate
+    /// cause, so that a chain of contexts does not print it twice.)
+    #[error("{file}: {error}")]
     Io {
         /// The file.
         file: String,
         /// The operating system's error.
-        #[source]
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// A field could not be parsed.
     #[error("{file} line {line} column {column}: expected {expected}, got '{got}'")]
@@ -413,7 +413,7 @@ const MAX_DEPTH: usize = 16;
 fn walk(dir: &Path) -> Result<Vec<walkdir::DirEntry>, LoadError> {
     std::fs::read_dir(dir).map_err(|source| LoadError::Io {
         file: display_path(dir, dir),
-        source,
+        error: source,
     })?;
     Ok(walkdir::WalkDir::new(dir)
         .follow_links(true)

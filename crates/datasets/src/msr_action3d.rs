@@ -92,7 +92,17 @@ pub fn parse_skeleton(bytes: &[u8], file: &str) -> Result<(Array3<f64>, Array2<f
         for (index, field) in fields.iter().enumerate().take(3) {
             positions.push(number(field, file, line_number, index + 1)?);
         }
-        confidence.push(number(fields[3], file, line_number, 4)?);
+        let value = number(fields[3], file, line_number, 4)?;
+        if !(0.0..=1.0).contains(&value) {
+            return Err(LoadError::Parse {
+                file: file.to_string(),
+                line: line_number,
+                column: 4,
+                expected: "a confidence in [0, 1]".to_string(),
+                got: fields[3].to_string(),
+            });
+        }
+        confidence.push(value);
         last_line = line_number;
     }
     let joints_read = confidence.len();

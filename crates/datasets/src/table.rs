@@ -40,16 +40,32 @@ impl std::str::FromStr for LabelColumn {
     }
 }
 
+/// The largest magnitude a table value may have (the networks' own limit, `som_core::MAX_ABS_INPUT`, which
+/// this crate does not depend on): squared distances of such values stay finite.
+pub const MAX_ABS_VALUE: f64 = 1e150;
+
 /// A CSV problem, with its place.
 #[derive(Debug, thiserror::Error)]
 pub enum CsvError {
-    /// The file could not be read.
-    #[error("{file}: {source}")]
+    /// The file could not be read (the operating system's message is part of this one's).
+    #[error("{file}: {error}")]
     Io {
         /// The file.
         file: String,
         /// Why.
-        source: std::io::Error,
+        error: std::io::Error,
+    },
+    /// The file is not UTF-8 text.
+    #[error("{file} line {line} column {column}: expected UTF-8 text, got byte 0x{byte:02x}")]
+    NotUtf8 {
+        /// The file.
+        file: String,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column (in bytes).
+        column: usize,
+        /// The first byte that is not UTF-8.
+        byte: u8,
     },
     /// A line whose field count differs from the first.
     #[error("{file} line {line}: expected {expected} columns, got {got}")]
@@ -74,6 +90,21 @@ pub enum CsvError {
         column: usize,
         /// The text.
         text: String,
+    },
+    /// A number so large that the networks' squared distances would overflow.
+    #[error(
+        "{file} line {line} column {column}: {value:e} is outside +-1e150 (squared distances would \
+         overflow to infinity; scale the data first)"
+    )]
+    TooLarge {
+        /// The file.
+        file: String,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// The value.
+        value: f64,
     },
     /// No data rows.
     #[error("{file}: no data rows")]
@@ -120,11 +151,21 @@ fn split(line: &str, trailing_comma: bool) -> Vec<&str> {
 /// Reads `path`; the header is detected (a first line with a field that is not a number).
 pub fn read_table(path: &Path, label: Option<LabelColumn>) -> Result<Table, CsvError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| CsvError::Io {
+    let bytes = std::fs::read(path).map_err(|error| CsvError::Io {
         file: file.clone(),
-        source,
+        error,
     })?;
-    parse_table(&file, &text, label)
+    let text = std::str::from_utf8(&bytes).map_err(|error| {
+        let valid = &bytes[..error.valid_up_to()];
+        let line_start = valid.iter().rposition(|&b| b == b'\n').map_or(0, |p| p + 1);
+        CsvError::NotUtf8 {
+            file: file.clone(),
+            line: valid.iter().filter(|&&b| b == b'\n').count() + 1,
+            column: valid.len() - line_start + 1,
+            byte: bytes.get(error.valid_up_to()).copied().unwrap_or(0),
+        }
+    })?;
+    parse_table(&file, text, label)
 }
 
 /// Parses CSV text; `file` names it in errors.
@@ -191,6 +232,14 @@ pub fn parse_table(file: &str, text: &str, label: Option<LabelColumn>) -> Result
                 continue;
             }
             match f.parse::<f64>() {
+                Ok(v) if v.is_finite() && v.abs() > MAX_ABS_VALUE => {
+                    return Err(CsvError::TooLarge {
+                        file: file.into(),
+                        line: index + 1,
+                        column: c + 1,
+                        value: v,
+                    })
+                }
                 Ok(v) if v.is_finite() => values.push(v),
                 _ => {
                     return Err(CsvError::NotANumber {

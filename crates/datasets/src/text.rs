@@ -10,7 +10,7 @@ use super::LoadError;
 pub(crate) fn read_bytes(path: &Path, display: &str) -> Result<Vec<u8>, LoadError> {
     std::fs::read(path).map_err(|source| LoadError::Io {
         file: display.to_string(),
-        source,
+        error: source,
     })
 }
 
@@ -98,16 +98,33 @@ pub(crate) fn comma_fields(line: &str) -> Vec<&str> {
     line.split(',').collect()
 }
 
-/// Decompresses a gzip stream, reporting a truncated or garbled stream as a format error.
+/// Decompresses a gzip file: every member in turn (a file of several members, as `cat a.gz b.gz` makes,
+/// is their concatenation), reporting a truncated or garbled member, and any bytes after the last member
+/// that do not start another, as a format error.
 pub(crate) fn gunzip(bytes: &[u8], file: &str) -> Result<Vec<u8>, LoadError> {
-    let mut decoder = flate2::read::GzDecoder::new(bytes);
+    let mut rest = bytes;
     let mut out = Vec::with_capacity(bytes.len() * 4);
-    decoder
-        .read_to_end(&mut out)
-        .map_err(|error| LoadError::Format {
-            file: file.to_string(),
-            message: format!("not a complete gzip stream ({error})"),
-        })?;
+    let mut members = 0;
+    while !rest.is_empty() || members == 0 {
+        let offset = bytes.len() - rest.len();
+        if members > 0 && !rest.starts_with(&[0x1f, 0x8b]) {
+            return Err(LoadError::Format {
+                file: file.to_string(),
+                message: format!(
+                    "{} bytes after the end of the gzip data at byte {offset} are not gzip data",
+                    rest.len()
+                ),
+            });
+        }
+        let mut decoder = flate2::bufread::GzDecoder::new(&mut rest);
+        decoder
+            .read_to_end(&mut out)
+            .map_err(|error| LoadError::Format {
+                file: file.to_string(),
+                message: format!("not a complete gzip stream at byte {offset} ({error})"),
+            })?;
+        members += 1;
+    }
     Ok(out)
 }
 
@@ -118,4 +135,33 @@ pub(crate) fn two_digits(text: &str, prefix: char) -> Option<u32> {
         return None;
     }
     rest.parse().ok()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Write as _;
+
+    fn gzip(bytes: &[u8]) -> Vec<u8> {
+        let mut encoder = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+        encoder.write_all(bytes).expect("compresses");
+        encoder.finish().expect("compresses")
+    }
+
+    #[test]
+    fn every_gzip_member_is_read_and_junk_after_them_is_an_error() {
+        let mut two = gzip(b"1,2\n");
+        two.extend(gzip(b"3,4\n"));
+        assert_eq!(gunzip(&two, "f.gz").expect("two members"), b"1,2\n3,4\n");
+        let mut junk = gzip(b"1,2\n");
+        junk.extend_from_slice(b"junk");
+        let error = gunzip(&junk, "f.gz").expect_err("junk").to_string();
+        assert!(
+            error.contains("f.gz") && error.contains("4 bytes after"),
+            "{error}"
+        );
+        let whole = gzip(b"1,2\n");
+        assert!(gunzip(&whole[..whole.len() - 3], "f.gz").is_err());
+        assert!(gunzip(b"", "f.gz").is_err());
+    }
 }

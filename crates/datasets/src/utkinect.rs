@@ -182,7 +182,17 @@ pub fn parse_labels(
             }
             Some((start, end))
         };
-        take.push((action.trim().to_string(), segment));
+        let action = action.trim();
+        if take.iter().any(|(listed, _)| listed == action) {
+            return Err(LoadError::Parse {
+                file: file.to_string(),
+                line: line_number,
+                column: 1,
+                expected: "each action once per take".to_string(),
+                got: format!("'{}' a second time", excerpt(action)),
+            });
+        }
+        take.push((action.to_string(), segment));
     }
     if takes.is_empty() {
         return Err(LoadError::Format {

@@ -31,6 +31,16 @@ pub enum ConfigError {
         /// The network.
         network: &'static str,
     },
+    /// A value that is none of the field's choices.
+    #[error("{field} = '{value}' is not known; expected {expected}")]
+    UnknownValue {
+        /// The field.
+        field: &'static str,
+        /// What was given.
+        value: String,
+        /// The choices.
+        expected: &'static str,
+    },
     /// A parameter rule is broken.
     #[error(transparent)]
     Params(#[from] crate::error::ParamError),
@@ -198,13 +208,10 @@ impl NetworkConfig {
                         "discrete" => Habituation::Discrete,
                         "closed-form" => Habituation::marsland(),
                         other => {
-                            return Err(ConfigError::NotApplicable {
-                                field: if other.is_empty() {
-                                    "habituation"
-                                } else {
-                                    "habituation (expected discrete or closed-form)"
-                                },
-                                network: name,
+                            return Err(ConfigError::UnknownValue {
+                                field: "habituation",
+                                value: other.to_string(),
+                                expected: "discrete or closed-form",
                             })
                         }
                     };

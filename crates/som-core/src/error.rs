@@ -117,6 +117,20 @@ pub enum DataError {
         /// The value.
         value: f64,
     },
+    /// A value so large that squared distances could overflow to infinity.
+    #[error(
+        "row {row}, column {column}: value {value:e} is outside +-{limit:e} (squared distances would \
+         overflow; scale the data first)",
+        limit = MAX_ABS_INPUT
+    )]
+    TooLarge {
+        /// Row index (0-based).
+        row: usize,
+        /// Column index (0-based).
+        column: usize,
+        /// The value.
+        value: f64,
+    },
     /// Zero-dimensional input.
     #[error("input dimension must be >= 1")]
     ZeroDimension,
@@ -185,7 +199,22 @@ pub enum SomError {
     Snapshot(#[from] SnapshotError),
 }
 
-/// Checks one row: its length and that every value is finite.
+/// The largest magnitude an input value may have: squares of differences of values up to this size, summed
+/// over any practical dimension, stay finite (1e150 squared is 1e300; `f64::MAX` is 1.8e308).
+pub const MAX_ABS_INPUT: f64 = 1e150;
+
+/// The error for a value outside `[-MAX_ABS_INPUT, MAX_ABS_INPUT]` (or NaN), if it is one.
+pub(crate) fn check_value(row: usize, column: usize, value: f64) -> Result<(), DataError> {
+    if value.abs() <= MAX_ABS_INPUT {
+        Ok(())
+    } else if value.is_finite() {
+        Err(DataError::TooLarge { row, column, value })
+    } else {
+        Err(DataError::NonFinite { row, column, value })
+    }
+}
+
+/// Checks one row: its length and that every value is finite and within [`MAX_ABS_INPUT`].
 pub(crate) fn check_row(row: usize, x: &[f64], dim: usize) -> Result<(), DataError> {
     if x.len() != dim {
         return Err(DataError::Dimension {
@@ -194,8 +223,12 @@ pub(crate) fn check_row(row: usize, x: &[f64], dim: usize) -> Result<(), DataErr
             got: x.len(),
         });
     }
-    if let Some((column, &value)) = x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-        return Err(DataError::NonFinite { row, column, value });
+    if let Some((column, &value)) = x
+        .iter()
+        .enumerate()
+        .find(|(_, v)| check_value(0, 0, **v).is_err())
+    {
+        return check_value(row, column, value);
     }
     Ok(())
 }
@@ -214,13 +247,7 @@ pub(crate) fn check_matrix(
     }
     for (r, row) in data.rows().into_iter().enumerate() {
         for (c, &v) in row.iter().enumerate() {
-            if !v.is_finite() {
-                return Err(DataError::NonFinite {
-                    row: r,
-                    column: c,
-                    value: v,
-                });
-            }
+            check_value(r, c, v)?;
         }
     }
     Ok(())

@@ -50,7 +50,7 @@ pub mod train;
 
 pub use batch::bmu_batch;
 pub use config::{ConfigError, NetworkConfig};
-pub use error::{DataError, ParamError, SnapshotError, SomError};
+pub use error::{DataError, ParamError, SnapshotError, SomError, MAX_ABS_INPUT};
 pub use gamma_gwr::{ContextRule, GammaGwr, GammaGwrParams};
 pub use gng::{Gng, GngParams};
 pub use graph::Graph;

@@ -152,13 +152,7 @@ fn check_sequences(dim: usize, sequences: &[SequenceRef<'_>]) -> Result<usize, D
         }
         for (r, row) in seq.data.rows().into_iter().enumerate() {
             for (c, &v) in row.iter().enumerate() {
-                if !v.is_finite() {
-                    return Err(DataError::NonFinite {
-                        row: offset + r,
-                        column: c,
-                        value: v,
-                    });
-                }
+                crate::error::check_value(offset + r, c, v)?;
             }
         }
         offset += seq.data.nrows();

@@ -590,63 +590,66 @@ fn sweep_table(single: &[Tested], multi: &[Tested]) -> String {
 
 fn roc_plot(path: &Path, panels: &[(&str, &[Tested])]) -> Result<()> {
     ensure_font();
-    let root = BitMapBackend::new(path, (1000, 500)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| anyhow::anyhow!("{e}"))?;
-    let areas = root.split_evenly((1, panels.len().max(1)));
-    for ((title, tested), area) in panels.iter().zip(areas.iter()) {
-        let mut chart = ChartBuilder::on(area)
-            .caption(*title, (FONT_FAMILY, 20))
-            .margin(14)
-            .x_label_area_size(40)
-            .y_label_area_size(50)
-            .build_cartesian_2d(0.0..1.0, 0.0..1.0)
-            .map_err(|e| anyhow::anyhow!("{e}"))?;
-        chart
-            .configure_mesh()
-            .x_desc("false positive rate (correct flagged)")
-            .y_desc("true positive rate (incorrect flagged)")
-            .label_style((FONT_FAMILY, 13))
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw()
-            .map_err(|e| anyhow::anyhow!("{e}"))?;
-        for (name, baseline, colour) in [
-            ("f_Omega", false, RGBColor(214, 39, 40)),
-            ("f_b (pose only)", true, RGBColor(31, 119, 180)),
-        ] {
-            let pick = |t: &Tested| if baseline { t.score_baseline } else { t.score };
-            let c: Vec<f64> = tested.iter().filter(|t| t.correct).map(pick).collect();
-            let i: Vec<f64> = tested.iter().filter(|t| !t.correct).map(pick).collect();
-            let pts: Vec<(f64, f64)> = roc_curve(&c, &i)
-                .iter()
-                .map(|p| (p.false_positive_rate, p.true_positive_rate))
-                .collect();
-            let label = format!("{name}, AUC {}", fmt(auc(&c, &i)));
+    let mut buffer = crate::output::rgb_buffer(1000, 500);
+    {
+        let root = BitMapBackend::with_buffer(&mut buffer, (1000, 500)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| anyhow::anyhow!("{e}"))?;
+        let areas = root.split_evenly((1, panels.len().max(1)));
+        for ((title, tested), area) in panels.iter().zip(areas.iter()) {
+            let mut chart = ChartBuilder::on(area)
+                .caption(*title, (FONT_FAMILY, 20))
+                .margin(14)
+                .x_label_area_size(40)
+                .y_label_area_size(50)
+                .build_cartesian_2d(0.0..1.0, 0.0..1.0)
+                .map_err(|e| anyhow::anyhow!("{e}"))?;
             chart
-                .draw_series(LineSeries::new(pts, colour.stroke_width(2)))
-                .map_err(|e| anyhow::anyhow!("{e}"))?
-                .label(label)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-                });
+                .configure_mesh()
+                .x_desc("false positive rate (correct flagged)")
+                .y_desc("true positive rate (incorrect flagged)")
+                .label_style((FONT_FAMILY, 13))
+                .light_line_style(RGBColor(235, 235, 235))
+                .draw()
+                .map_err(|e| anyhow::anyhow!("{e}"))?;
+            for (name, baseline, colour) in [
+                ("f_Omega", false, RGBColor(214, 39, 40)),
+                ("f_b (pose only)", true, RGBColor(31, 119, 180)),
+            ] {
+                let pick = |t: &Tested| if baseline { t.score_baseline } else { t.score };
+                let c: Vec<f64> = tested.iter().filter(|t| t.correct).map(pick).collect();
+                let i: Vec<f64> = tested.iter().filter(|t| !t.correct).map(pick).collect();
+                let pts: Vec<(f64, f64)> = roc_curve(&c, &i)
+                    .iter()
+                    .map(|p| (p.false_positive_rate, p.true_positive_rate))
+                    .collect();
+                let label = format!("{name}, AUC {}", fmt(auc(&c, &i)));
+                chart
+                    .draw_series(LineSeries::new(pts, colour.stroke_width(2)))
+                    .map_err(|e| anyhow::anyhow!("{e}"))?
+                    .label(label)
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+                    });
+            }
+            chart
+                .draw_series(LineSeries::new(
+                    vec![(0.0, 0.0), (1.0, 1.0)],
+                    RGBColor(180, 180, 180).stroke_width(1),
+                ))
+                .map_err(|e| anyhow::anyhow!("{e}"))?;
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::LowerRight)
+                .label_font((FONT_FAMILY, 14))
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()
+                .map_err(|e| anyhow::anyhow!("{e}"))?;
         }
-        chart
-            .draw_series(LineSeries::new(
-                vec![(0.0, 0.0), (1.0, 1.0)],
-                RGBColor(180, 180, 180).stroke_width(1),
-            ))
-            .map_err(|e| anyhow::anyhow!("{e}"))?;
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .label_font((FONT_FAMILY, 14))
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(|e| anyhow::anyhow!("{e}"))?;
+        root.present()
+            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     }
-    root.present()
-        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-    Ok(())
+    crate::output::write_png(path, 1000, 500, buffer)
 }
 
 /// Pictures of a held-out correct and an incorrect repetition of movement 1, person 1 (single-subject model
@@ -682,14 +685,14 @@ fn pictures(ctx: &Context, data: &AssessmentData, params: &AssessParams) -> Resu
         let png = format!("{prefix}-{name}.png");
         let mut bytes = Vec::new();
         encode_png(&sheet, &mut bytes)?;
-        std::fs::write(ctx.out_dir.join(&png), bytes)?;
+        crate::output::write_file(&ctx.out_dir.join(&png), bytes)?;
         files.push(png);
         // Every second frame keeps the GIF small; 67 ms a frame keeps real time.
         let frames: Vec<_> = drawn.frames.iter().step_by(2).cloned().collect();
         let gif = format!("{prefix}-{name}.gif");
         let mut bytes = Vec::new();
         encode_gif(&frames, 67, &mut bytes)?;
-        std::fs::write(ctx.out_dir.join(&gif), bytes)?;
+        crate::output::write_file(&ctx.out_dir.join(&gif), bytes)?;
         files.push(gif);
         ctx.say(format!(
             "{name}: score {:.3} (threshold {:.3}), flagged {}, {} frames with red joints",
@@ -801,8 +804,7 @@ pub fn run(ctx: &Context) -> Result<Outcome> {
         }
     }
     text.push_str(&format!("\n## Parameters\n\n```toml\n{params_toml}```\n"));
-    std::fs::write(ctx.out_dir.join(format!("{ID}.md")), &text)
-        .with_context(|| format!("writing {ID}.md"))?;
+    crate::output::write_file(&ctx.out_dir.join(format!("{ID}.md")), &text)?;
     let metrics = json!({
         "protocol": ID,
         "seed": ctx.seed,
@@ -814,11 +816,10 @@ pub fn run(ctx: &Context) -> Result<Outcome> {
         "multi_subject": {"rows": multi_json, "tested": multi},
         "seconds": {"single": single_seconds, "multi": multi_seconds},
     });
-    std::fs::write(
-        ctx.out_dir.join(format!("{ID}.json")),
+    crate::output::write_file(
+        &ctx.out_dir.join(format!("{ID}.json")),
         serde_json::to_string(&metrics)?,
-    )
-    .with_context(|| format!("writing {ID}.json"))?;
+    )?;
     let data_name = if data.real {
         "UI-PRMD (real)".to_string()
     } else {

@@ -490,7 +490,7 @@ pub fn run_silhouettes(ctx: &Context) -> Result<Outcome> {
         ),
         config_text(&config)
     ));
-    std::fs::write(ctx.out_dir.join("deep-silhouettes.md"), md)?;
+    crate::output::write_file(&ctx.out_dir.join("deep-silhouettes.md"), md)?;
     Ok(Outcome {
         rows,
         files: vec!["deep-silhouettes.md".into()],
@@ -511,7 +511,7 @@ fn skipped(
          `SOM_DATASETS`). To run it: {how}.\n\nThe chapter: {chapter}.\n",
         ctx.command(id)
     );
-    std::fs::write(ctx.out_dir.join(format!("{id}.md")), md)?;
+    crate::output::write_file(&ctx.out_dir.join(format!("{id}.md")), md)?;
     Ok(Outcome {
         rows: vec![SummaryRow {
             protocol: id.into(),
@@ -735,7 +735,7 @@ fn image_protocol(
         markdown_table(&["split", "train", "test", "accuracy", "fit s"], &table),
         config_text(config)
     );
-    std::fs::write(ctx.out_dir.join(format!("{id}.md")), md)?;
+    crate::output::write_file(&ctx.out_dir.join(format!("{id}.md")), md)?;
     Ok(Outcome {
         rows: vec![SummaryRow {
             protocol: id.into(),

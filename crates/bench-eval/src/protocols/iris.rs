@@ -169,7 +169,7 @@ pub fn run(ctx: &Context) -> Result<Outcome> {
             &rows
         ),
     );
-    std::fs::write(ctx.out_dir.join("iris-gng-vs-gwr.md"), md)?;
+    crate::output::write_file(&ctx.out_dir.join("iris-gng-vs-gwr.md"), md)?;
     let summary = vec![
         SummaryRow {
             protocol: "iris-gng-vs-gwr".into(),

@@ -171,8 +171,7 @@ pub fn run_one(protocol: &Protocol, ctx: &Context) -> Result<(Outcome, f64)> {
     let outcome = (protocol.run)(ctx).with_context(|| format!("protocol {}", protocol.id))?;
     let seconds = start.elapsed().as_secs_f64();
     let summary = ctx.out_dir.join(format!("{}.summary.json", protocol.id));
-    std::fs::write(&summary, serde_json::to_string_pretty(&outcome.rows)?)
-        .with_context(|| format!("writing {}", summary.display()))?;
+    crate::output::write_file(&summary, serde_json::to_string_pretty(&outcome.rows)?)?;
     write_index(&ctx.out_dir)?;
     Ok((outcome, seconds))
 }
@@ -211,7 +210,7 @@ pub fn write_index(out_dir: &Path) -> Result<()> {
         }
     }
     let path = out_dir.join("README.md");
-    std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))
+    crate::output::write_file(&path, text)
 }
 
 /// Runs `work` on every item on rayon's thread pool (`RAYON_NUM_THREADS` threads, default one a core) and

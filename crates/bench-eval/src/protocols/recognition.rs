@@ -881,7 +881,7 @@ fn base_b(ctx: &Context) -> ArchitectureConfig {
 
 fn write(ctx: &Context, name: &str, text: &str) -> Result<String> {
     let path = ctx.out_dir.join(name);
-    std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
+    crate::output::write_file(&path, text)?;
     Ok(name.to_string())
 }
 

@@ -514,7 +514,7 @@ pub(super) fn write_results(
         causes_intro = CAUSES_INTRO,
         versus = versus_previous(tracks),
     );
-    std::fs::write(ctx.out_dir.join("continual.md"), md)?;
+    crate::output::write_file(&ctx.out_dir.join("continual.md"), md)?;
     let metrics: Vec<_> = tracks
         .iter()
         .map(|t| json!({"data": t.data, "model": t.model, "labels": t.noise.name(), "run": t.run}))
