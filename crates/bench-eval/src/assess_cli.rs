@@ -377,6 +377,7 @@ fn latency(samples: &[f64]) -> Latency {
 /// Reads a model file.
 pub fn load_model(path: &Path) -> Result<AssessmentModel> {
     let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+    crate::output::warn_if_unchecked(path, &bytes);
     AssessmentModel::from_bytes(&bytes).with_context(|| format!("loading {}", path.display()))
 }
 

@@ -43,6 +43,7 @@ pub fn read_config(path: &Path) -> Result<NetworkConfig> {
 /// Loads a saved network, naming the file in errors.
 pub fn load_model(path: &Path) -> Result<Network> {
     let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+    crate::output::warn_if_unchecked(path, &bytes);
     Network::from_snapshot(&bytes).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
 }
 

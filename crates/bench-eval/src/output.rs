@@ -35,6 +35,18 @@ pub fn write_file(path: &Path, bytes: impl AsRef<[u8]>) -> Result<()> {
         .with_context(|| format!("writing {}", path.display()))
 }
 
+/// Warns on standard error when a model file has no checksum (written before checksums were added): it
+/// still loads, but damage to it cannot be detected. Save it again to add one.
+pub fn warn_if_unchecked(path: &Path, bytes: &[u8]) {
+    if som_core::persist::integrity(bytes) == Ok(som_core::persist::Integrity::Unchecked) {
+        eprintln!(
+            "warning: {} has no checksum (written by an older version); it loads, but damage to it \
+             cannot be detected; save it again to add one",
+            path.display()
+        );
+    }
+}
+
 /// An RGB canvas of `width` x `height` for plotters' `BitMapBackend::with_buffer`.
 pub fn rgb_buffer(width: u32, height: u32) -> Vec<u8> {
     vec![255; width as usize * height as usize * 3]

@@ -188,8 +188,9 @@ pub fn parse_labels(
                 file: file.to_string(),
                 line: line_number,
                 column: 1,
-                expected: "each action once per take".to_string(),
-                got: format!("'{}' a second time", excerpt(action)),
+                expected: "each action once per take (this one is on an earlier line too)"
+                    .to_string(),
+                got: excerpt(action),
             });
         }
         take.push((action.to_string(), segment));

@@ -397,3 +397,39 @@ fn a_model_file_with_a_flipped_byte_is_refused_or_predicts_identically() {
     assert_eq!(refused + harmless, 200);
     assert!(refused >= 190, "{refused} refused, {harmless} harmless");
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+
+    /// Any mutation of a model file (bytes flipped, cut, inserted) loads as an error or as a network that
+    /// predicts exactly as the original: never a panic, never a silently different network.
+    #[test]
+    fn a_mutated_model_file_is_refused_or_harmless(
+        edits in prop::collection::vec((0usize..4096, any::<u8>(), 0u8..3), 1..4),
+    ) {
+        let data = ndarray::array![[0.0, 0.0], [1.0, 1.0], [0.5, 0.2], [0.9, 0.1], [0.2, 0.8]];
+        let mut net = NetworkParams::Gwr(GwrParams::new(8).activity_threshold(0.99))
+            .build(data.view(), &mut ChaCha8Rng::seed_from_u64(3))
+            .unwrap();
+        train(&mut net, &[SequenceRef::unlabelled(data.view())], &TrainOptions::epochs(3), &mut |_| {})
+            .unwrap();
+        let mut bytes = net.to_snapshot().unwrap();
+        for (at, value, kind) in edits {
+            let i = at % bytes.len();
+            match kind {
+                0 => bytes[i] ^= value.max(1),
+                1 => bytes.truncate(i.max(1)),
+                _ => bytes.insert(i, value),
+            }
+        }
+        if let Ok(loaded) = Network::from_snapshot(&bytes) {
+            for x in data.rows() {
+                prop_assert_eq!(loaded.bmu(x).unwrap().node, net.bmu(x).unwrap().node);
+                prop_assert_eq!(
+                    loaded.bmu(x).unwrap().distance.to_bits(),
+                    net.bmu(x).unwrap().distance.to_bits()
+                );
+            }
+        }
+    }
+}

@@ -5,6 +5,7 @@
 // Index loops over (frame, joint, axis) read more plainly than zipped iterators in these checks.
 #![allow(clippy::needless_range_loop)]
 
+mod corpus;
 mod images;
 mod invariants;
 mod mutation;
