@@ -19,14 +19,17 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Task {
-    /// Regenerate every results table and plot under docs/results (or one protocol by id).
+    /// Regenerate every results table and plot (or one protocol by id): real-data results under
+    /// docs/results, synthetic ones under target/results-synthetic.
     ReproducePaper {
         /// Only this protocol (see `cargo run -p bench-eval -- protocols`).
         id: Option<String>,
         /// A smaller run for smoke tests; writes to target/quick-results unless --out is given.
         #[arg(long)]
         quick: bool,
-        /// Output folder (default docs/results, or target/quick-results with --quick).
+        /// Output folder [default: docs/results for protocols whose datasets are found,
+        /// target/results-synthetic for those that run on synthetic or embedded data; target/quick-results
+        /// with --quick].
         #[arg(long)]
         out: Option<PathBuf>,
         /// Seed of every random choice.
@@ -84,15 +87,9 @@ fn status(mut cmd: Command) -> Result<()> {
 
 fn bench_eval(args: &[String]) -> Command {
     let mut c = cargo();
-    c.args([
-        "run",
-        "--quiet",
-        "--release",
-        "--package",
-        "bench-eval",
-        "--",
-    ])
-    .args(args);
+    // Not --quiet: the release build takes minutes on two cores, and cargo's progress shows it.
+    c.args(["run", "--release", "--package", "bench-eval", "--"])
+        .args(args);
     c
 }
 
@@ -104,20 +101,15 @@ fn main() -> Result<()> {
             out,
             seed,
         } => {
-            let out = out.unwrap_or_else(|| {
-                if quick {
-                    PathBuf::from("target/quick-results")
-                } else {
-                    PathBuf::from("docs/results")
-                }
-            });
-            let mut args = vec![
-                "run-all".to_string(),
-                "--out".into(),
-                out.display().to_string(),
-                "--seed".into(),
-                seed.to_string(),
-            ];
+            // Without --out, bench-eval puts each protocol's files by its data: docs/results for real
+            // data, target/results-synthetic for synthetic or embedded data (never over committed
+            // real-data results). A quick run always goes to target/quick-results.
+            let out = out.or_else(|| quick.then(|| PathBuf::from("target/quick-results")));
+            let mut args = vec!["run-all".to_string(), "--seed".into(), seed.to_string()];
+            if let Some(out) = &out {
+                args.push("--out".into());
+                args.push(out.display().to_string());
+            }
             if quick {
                 args.push("--quick".into());
             }
@@ -129,7 +121,8 @@ fn main() -> Result<()> {
                 Some(d) => eprintln!("reproduce-paper: real data from SOM_DATASETS={}", PathBuf::from(d).display()),
                 None => eprintln!(
                     "reproduce-paper: SOM_DATASETS is not set; running on embedded Iris and synthetic motion \
-                     (point SOM_DATASETS at the datasets folder for the real-data results)"
+                     into target/results-synthetic (docs/results keeps the committed real-data results; \
+                     point SOM_DATASETS at the datasets folder to regenerate them)"
                 ),
             }
             status(bench_eval(&args))?;

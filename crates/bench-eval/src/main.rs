@@ -1,6 +1,6 @@
 //! `bench-eval`: train, inspect and query growing networks; list datasets; run the chapter's protocols.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{anyhow, Context as _, Result};
@@ -69,9 +69,10 @@ enum Command {
 
 #[derive(Args)]
 struct RunOpts {
-    /// Output folder for results files and plots.
-    #[arg(long, default_value = "docs/results")]
-    out: PathBuf,
+    /// Output folder for results files and plots [default: docs/results for a protocol whose datasets are
+    /// all found, target/results-synthetic for one that runs on synthetic or embedded data].
+    #[arg(long)]
+    out: Option<PathBuf>,
     /// A smaller run (for smoke tests).
     #[arg(long)]
     quick: bool,
@@ -367,10 +368,18 @@ fn check_manifests(root: Option<PathBuf>) -> Result<()> {
     Ok(())
 }
 
-fn context(opts: &RunOpts) -> Context {
+/// The context `protocol` runs in: its output folder chosen by whether its datasets are there.
+fn context(opts: &RunOpts, protocol: &protocols::Protocol) -> Context {
+    let datasets = opts.datasets.clone().or_else(datasets::dataset_root);
+    let out_dir = protocols::out_dir_for(
+        protocol,
+        datasets.as_deref(),
+        opts.out.as_deref(),
+        Path::new("."),
+    );
     Context {
-        datasets: opts.datasets.clone().or_else(datasets::dataset_root),
-        out_dir: opts.out.clone(),
+        datasets,
+        out_dir,
         quick: opts.quick,
         seed: opts.seed,
         verbose: true,
@@ -425,7 +434,6 @@ fn run() -> Result<()> {
             }
         }
         Command::Run(cmd) => {
-            let ctx = context(&cmd.opts);
             let p = protocols::find(&cmd.protocol).ok_or_else(|| {
                 anyhow!(
                     "unknown protocol '{}'; known: {}",
@@ -437,9 +445,12 @@ fn run() -> Result<()> {
                         .join(", ")
                 )
             })?;
-            eprintln!("running {} ...", p.id);
+            let ctx = context(&cmd.opts, &p);
+            eprintln!("running {} into {} ...", p.id, ctx.out_dir.display());
+            let before = protocols::snapshot_files(&ctx.out_dir);
             let (outcome, secs) = protocols::run_one(&p, &ctx)?;
             eprintln!("{} done in {secs:.1} s", p.id);
+            report_written(&ctx.out_dir, &before);
             for r in &outcome.rows {
                 bench_eval::outln!(
                     "{}: {} = {} (chapter: {}; data: {})",
@@ -464,23 +475,48 @@ fn run() -> Result<()> {
             bench_eval::outln!("{}", serde_json::to_string_pretty(&summary)?);
         }
         Command::RunAll(cmd) => {
-            let ctx = context(&cmd.opts);
-            match &ctx.datasets {
+            let root = cmd.opts.datasets.clone().or_else(datasets::dataset_root);
+            match &root {
                 Some(d) => eprintln!("datasets: {}", d.display()),
                 None => eprintln!("datasets: SOM_DATASETS not set; protocols without embedded data use synthetic data"),
             }
+            let known: Vec<&str> = protocols::registry().iter().map(|p| p.id).collect();
+            if let Some(bad) = cmd.only.iter().find(|o| !known.contains(&o.as_str())) {
+                return Err(anyhow!(
+                    "unknown protocol '{bad}'; known: {}",
+                    known.join(", ")
+                ));
+            }
             let mut failed = Vec::new();
+            let mut folders = std::collections::BTreeSet::new();
             for p in protocols::registry() {
                 if !cmd.only.is_empty() && !cmd.only.iter().any(|o| o == p.id) {
                     continue;
                 }
-                eprintln!("[{}] {} ...", p.id, p.title);
+                let ctx = context(&cmd.opts, &p);
+                let data = if p.has_real_data(ctx.datasets.as_deref()) {
+                    "real data"
+                } else {
+                    "SYNTHETIC or embedded data (a dataset it needs is not under SOM_DATASETS)"
+                };
+                eprintln!(
+                    "[{}] {} on {data}, into {} ...",
+                    p.id,
+                    p.title,
+                    ctx.out_dir.display()
+                );
+                folders.insert(ctx.out_dir.clone());
+                let before = protocols::snapshot_files(&ctx.out_dir);
                 match protocols::run_one(&p, &ctx) {
                     Ok((outcome, secs)) => {
                         eprintln!("[{}] done in {secs:.1} s", p.id);
                         for r in &outcome.rows {
-                            eprintln!("    {} = {} (chapter: {})", r.measure, r.ours, r.chapter);
+                            eprintln!(
+                                "    {} = {} (chapter: {}; data: {})",
+                                r.measure, r.ours, r.chapter, r.data
+                            );
                         }
+                        report_written(&ctx.out_dir, &before);
                     }
                     Err(e) => {
                         eprintln!("[{}] FAILED: {e:#}", p.id);
@@ -488,13 +524,25 @@ fn run() -> Result<()> {
                     }
                 }
             }
-            eprintln!("results index: {}", ctx.out_dir.join("README.md").display());
+            for folder in &folders {
+                eprintln!("results index: {}", folder.join("README.md").display());
+            }
             if !failed.is_empty() {
                 anyhow::bail!("protocols failed: {}", failed.join(", "));
             }
         }
     }
     Ok(())
+}
+
+/// Says which files of `dir` a protocol wrote.
+fn report_written(dir: &Path, before: &std::collections::BTreeMap<PathBuf, std::time::SystemTime>) {
+    let written = protocols::written_since(dir, before);
+    let names: Vec<String> = written
+        .iter()
+        .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+        .collect();
+    eprintln!("    wrote in {}: {}", dir.display(), names.join(", "));
 }
 
 fn main() -> ExitCode {

@@ -659,3 +659,49 @@ fn an_assessor_survives_a_failed_write_and_its_live_stream_bad_bytes_and_overlon
     assert!(lines[2].contains("longer than"), "{}", lines[2]);
     assert!(lines[3].contains("\"frame\""), "{}", lines[3]);
 }
+
+#[test]
+fn runs_without_the_datasets_never_write_the_committed_results_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = bench_eval()
+        .args(["run-all", "--only", "iris-gng-vs-gwr"])
+        .current_dir(dir.path())
+        .env_remove("SOM_DATASETS")
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("SYNTHETIC or embedded data") && err.contains("target/results-synthetic"),
+        "{err}"
+    );
+    assert!(err.contains("wrote in") && err.contains("iris-gng-vs-gwr.md"), "{err}");
+    assert!(dir.path().join("target/results-synthetic/iris-gng-vs-gwr.md").is_file());
+    assert!(!dir.path().join("docs").exists(), "docs/results is for real-data runs only");
+    // The index links only to files that are there.
+    let index =
+        std::fs::read_to_string(dir.path().join("target/results-synthetic/README.md")).unwrap();
+    assert!(!index.contains("(cad60-new-person.md)"), "{index}");
+    // With the dataset there, the committed folder.
+    let data = dir.path().join("data/iris");
+    std::fs::create_dir_all(&data).unwrap();
+    std::fs::write(
+        data.join("iris.csv"),
+        "sepal_length,sepal_width,petal_length,petal_width,species\n5.1,3.5,1.4,0.2,0\n4.9,3.0,1.4,0.2,0\n7.0,3.2,4.7,1.4,1\n6.3,3.3,6.0,2.5,2\n",
+    )
+    .unwrap();
+    run_ok(
+        bench_eval()
+            .args(["run", "iris-gng-vs-gwr"])
+            .current_dir(dir.path())
+            .env("SOM_DATASETS", dir.path().join("data")),
+    );
+    assert!(dir.path().join("docs/results/iris-gng-vs-gwr.md").is_file());
+    // An unknown id is a failure that lists the known ones.
+    let err = run_err(
+        bench_eval()
+            .args(["run-all", "--only", "bogus-id"])
+            .current_dir(dir.path()),
+    );
+    assert!(err.contains("unknown protocol 'bogus-id'") && err.contains("continual"), "{err}");
+}

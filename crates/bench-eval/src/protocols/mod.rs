@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context as _, Result};
+use datasets::DatasetId::{self, *};
 use serde::{Deserialize, Serialize};
 
 pub mod assessment;
@@ -88,8 +89,67 @@ pub struct Protocol {
     pub id: &'static str,
     /// One line on what it is.
     pub title: &'static str,
+    /// The datasets its real-data run needs; without all of them under the root it runs on synthetic or
+    /// embedded data, and its files go to the synthetic results folder (see [`out_dir_for`]).
+    pub needs: &'static [DatasetId],
     /// The runner.
     pub run: fn(&Context) -> Result<Outcome>,
+}
+
+impl Protocol {
+    /// Whether every dataset it needs is under `root`.
+    pub fn has_real_data(&self, root: Option<&Path>) -> bool {
+        root.is_some_and(|root| self.needs.iter().all(|d| d.dir(root).is_dir()))
+    }
+}
+
+/// Where results go unless `--out` says otherwise: real-data runs write the committed `docs/results/`,
+/// runs on synthetic or embedded data `target/results-synthetic/`, so that a run without the datasets
+/// never overwrites a committed real-data result.
+pub const REAL_RESULTS: &str = "docs/results";
+/// See [`REAL_RESULTS`].
+pub const SYNTHETIC_RESULTS: &str = "target/results-synthetic";
+
+/// The folder a protocol's files go to: `out` if given, else [`REAL_RESULTS`] or [`SYNTHETIC_RESULTS`]
+/// below `base` by whether its data are there.
+pub fn out_dir_for(
+    protocol: &Protocol,
+    root: Option<&Path>,
+    out: Option<&Path>,
+    base: &Path,
+) -> PathBuf {
+    match out {
+        Some(out) => out.to_path_buf(),
+        None if protocol.has_real_data(root) => base.join(REAL_RESULTS),
+        None => base.join(SYNTHETIC_RESULTS),
+    }
+}
+
+/// The files below `dir` with their modification times, to tell afterwards which a run wrote.
+pub fn snapshot_files(dir: &Path) -> std::collections::BTreeMap<PathBuf, std::time::SystemTime> {
+    std::fs::read_dir(dir)
+        .map(|entries| {
+            entries
+                .flatten()
+                .filter_map(|e| {
+                    let modified = e.metadata().ok()?.modified().ok()?;
+                    Some((e.path(), modified))
+                })
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+/// The files of `dir` that are new or changed since `before`, sorted.
+pub fn written_since(
+    dir: &Path,
+    before: &std::collections::BTreeMap<PathBuf, std::time::SystemTime>,
+) -> Vec<PathBuf> {
+    snapshot_files(dir)
+        .into_iter()
+        .filter(|(path, modified)| before.get(path) != Some(modified))
+        .map(|(path, _)| path)
+        .collect()
 }
 
 /// Every protocol, in the order `run-all` runs them.
@@ -97,61 +157,73 @@ pub fn registry() -> Vec<Protocol> {
     vec![
         Protocol {
             id: "iris-gng-vs-gwr",
+            needs: &[Iris],
             title: iris::TITLE,
             run: iris::run,
         },
         Protocol {
             id: "cad60-new-person",
+            needs: &[Cad60],
             title: recognition::CAD60_TITLE,
             run: recognition::run_cad60,
         },
         Protocol {
             id: "cad60-new-person-b",
+            needs: &[Cad60],
             title: recognition::CAD60_B_TITLE,
             run: recognition::run_cad60_b,
         },
         Protocol {
             id: "cad60-gwr-vs-gng",
+            needs: &[Cad60],
             title: recognition::GWR_GNG_TITLE,
             run: recognition::run_gwr_vs_gng,
         },
         Protocol {
             id: "ui-prmd-recognition",
+            needs: &[UiPrmd],
             title: recognition::UI_PRMD_TITLE,
             run: recognition::run_ui_prmd,
         },
         Protocol {
             id: "msr-action3d",
+            needs: &[MsrAction3d],
             title: recognition::MSR_TITLE,
             run: recognition::run_msr,
         },
         Protocol {
             id: "utkinect",
+            needs: &[Utkinect],
             title: recognition::UTK_TITLE,
             run: recognition::run_utkinect,
         },
         Protocol {
             id: assessment::ID,
+            needs: &[UiPrmd],
             title: assessment::TITLE,
             run: assessment::run,
         },
         Protocol {
             id: "deep-silhouettes",
+            needs: &[Cad60, UiPrmd],
             title: deep::SILHOUETTES_TITLE,
             run: deep::run_silhouettes,
         },
         Protocol {
             id: "weizmann-loso",
+            needs: &[Weizmann],
             title: deep::WEIZMANN_TITLE,
             run: deep::run_weizmann,
         },
         Protocol {
             id: "kth",
+            needs: &[Kth],
             title: deep::KTH_TITLE,
             run: deep::run_kth,
         },
         Protocol {
             id: "continual",
+            needs: &[Cad60, UiPrmd],
             title: continual::TITLE,
             run: continual::run,
         },
@@ -189,8 +261,9 @@ pub fn write_index(out_dir: &Path) -> Result<()> {
     for p in registry() {
         let path = out_dir.join(format!("{}.summary.json", p.id));
         let Ok(bytes) = std::fs::read(&path) else {
+            // No link: the protocol's file is not in this folder.
             text.push_str(&format!(
-                "| [{id}]({id}.md) | {} | | not run yet | |\n",
+                "| {id} | {} | | not run into this folder | |\n",
                 p.title,
                 id = p.id
             ));
