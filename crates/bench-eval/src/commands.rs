@@ -57,6 +57,12 @@ pub fn run_train(args: &TrainArgs) -> Result<serde_json::Value> {
     let params = config
         .to_params()
         .map_err(|e| anyhow::anyhow!("parameters: {e}"))?;
+    if config.network.is_none() {
+        bail!(
+            "which network? give --network gwr, --network gamma-gwr or --network gng (or network = \"gwr\" \
+             in the --config file)"
+        );
+    }
     if args.epochs == 0 {
         bail!("--epochs must be at least 1");
     }
@@ -196,6 +202,41 @@ pub fn run_inspect(model: &Path, full: bool) -> Result<serde_json::Value> {
         v["edge_list"] = json!(edges);
     }
     Ok(v)
+}
+
+/// The readable summary `inspect` prints without `--json`.
+pub fn inspect_text(model: &Path, v: &serde_json::Value) -> String {
+    let mut text = format!(
+        "{}: {} network, {} inputs, {} nodes (peak {}), {} edges",
+        model.display(),
+        v["network"].as_str().unwrap_or("?"),
+        v["dim"],
+        v["nodes"],
+        v["peak_nodes"],
+        v["edges"]
+    );
+    if v["context_depth"].as_u64().is_some_and(|k| k > 0) {
+        text.push_str(&format!(", context depth K = {}", v["context_depth"]));
+    }
+    let names: Vec<String> = v["labels"]
+        .as_array()
+        .map(|a| {
+            a.iter()
+                .map(|n| n.as_str().map_or_else(|| n.to_string(), str::to_string))
+                .collect()
+        })
+        .unwrap_or_default();
+    text.push_str(&format!("\nlabels: {}", v["label_count"]));
+    if !names.is_empty() {
+        text.push_str(&format!(" ({})", names.join(", ")));
+    }
+    text.push_str("\nparameters:");
+    if let Some(params) = v["parameters"].as_object() {
+        for (name, value) in params.iter().filter(|(_, value)| !value.is_null()) {
+            text.push_str(&format!("\n  {name} = {value}"));
+        }
+    }
+    text
 }
 
 /// `predict`: for each row of `input`, the BMU, distance, activity and label, as CSV on `out`.

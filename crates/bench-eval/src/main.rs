@@ -29,7 +29,8 @@ enum Command {
     Inspect {
         /// The model file.
         model: PathBuf,
-        /// Print everything as JSON.
+        /// Print everything as JSON (every node's weights, habituation and labels, every edge) instead of a
+        /// readable summary.
         #[arg(long)]
         json: bool,
     },
@@ -106,7 +107,7 @@ struct RunAllCmd {
 
 #[derive(Args)]
 struct TrainCmd {
-    /// Which network.
+    /// Which network: gwr, gamma-gwr or gng (required, here or as `network = ...` in --config).
     #[arg(long)]
     network: Option<NetworkKind>,
     /// Numeric CSV, with or without a header.
@@ -408,7 +409,7 @@ fn run() -> Result<()> {
             if json {
                 bench_eval::outln!("{}", serde_json::to_string(&v)?);
             } else {
-                bench_eval::outln!("{}", serde_json::to_string_pretty(&v)?);
+                bench_eval::outln!("{}", bench_eval::commands::inspect_text(&model, &v));
             }
         }
         Command::Predict {

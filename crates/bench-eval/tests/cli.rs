@@ -67,9 +67,11 @@ fn train_inspect_predict_round_trip() {
     assert_eq!(v["parameters"]["max_nodes"], 150);
     assert_eq!(v["labels"].as_array().unwrap().len(), 3);
 
-    let summary: serde_json::Value =
-        serde_json::from_str(&run_ok(bench_eval().arg("inspect").arg(&model))).unwrap();
-    assert_eq!(summary["nodes"], v["nodes"]);
+    let summary = run_ok(bench_eval().arg("inspect").arg(&model));
+    assert!(
+        summary.contains(&format!("{} nodes", v["nodes"])),
+        "a readable summary: {summary}"
+    );
     let full: serde_json::Value = serde_json::from_str(&run_ok(
         bench_eval().arg("inspect").arg(&model).arg("--json"),
     ))
@@ -111,7 +113,7 @@ fn errors_name_the_file_line_and_column() {
     let model = dir.path().join("m.msgpack");
     let err = run_err(
         bench_eval()
-            .arg("train")
+            .args(["train", "--network", "gwr"])
             .arg("--input")
             .arg(&bad)
             .args(["--max-nodes", "10", "--out"])
@@ -126,7 +128,7 @@ fn errors_name_the_file_line_and_column() {
     std::fs::write(&bad, "1,2,3\n4,x,6\n").unwrap();
     let err = run_err(
         bench_eval()
-            .arg("train")
+            .args(["train", "--network", "gwr"])
             .arg("--input")
             .arg(&bad)
             .args(["--max-nodes", "10", "--out"])
@@ -195,13 +197,27 @@ fn errors_name_the_file_line_and_column() {
         "{err}"
     );
 
-    run_ok(
+    let err = run_err(
         bench_eval()
             .arg("train")
             .arg("--input")
             .arg(&good)
             .args(["--max-nodes", "10", "--out"])
             .arg(&model),
+    );
+    assert!(err.contains("which network? give --network gwr"), "{err}");
+    run_ok(
+        bench_eval()
+            .args(["train", "--network", "gwr"])
+            .arg("--input")
+            .arg(&good)
+            .args(["--max-nodes", "10", "--out"])
+            .arg(&model),
+    );
+    let text = run_ok(bench_eval().arg("inspect").arg(&model));
+    assert!(
+        text.contains("gwr network, 3 inputs") && text.contains("max_nodes = 10"),
+        "{text}"
     );
     let wide = dir.path().join("wide.csv");
     std::fs::write(&wide, "1,2,3,4\n").unwrap();
@@ -675,9 +691,18 @@ fn runs_without_the_datasets_never_write_the_committed_results_folder() {
         err.contains("SYNTHETIC or embedded data") && err.contains("target/results-synthetic"),
         "{err}"
     );
-    assert!(err.contains("wrote in") && err.contains("iris-gng-vs-gwr.md"), "{err}");
-    assert!(dir.path().join("target/results-synthetic/iris-gng-vs-gwr.md").is_file());
-    assert!(!dir.path().join("docs").exists(), "docs/results is for real-data runs only");
+    assert!(
+        err.contains("wrote in") && err.contains("iris-gng-vs-gwr.md"),
+        "{err}"
+    );
+    assert!(dir
+        .path()
+        .join("target/results-synthetic/iris-gng-vs-gwr.md")
+        .is_file());
+    assert!(
+        !dir.path().join("docs").exists(),
+        "docs/results is for real-data runs only"
+    );
     // The index links only to files that are there.
     let index =
         std::fs::read_to_string(dir.path().join("target/results-synthetic/README.md")).unwrap();
@@ -703,5 +728,8 @@ fn runs_without_the_datasets_never_write_the_committed_results_folder() {
             .args(["run-all", "--only", "bogus-id"])
             .current_dir(dir.path()),
     );
-    assert!(err.contains("unknown protocol 'bogus-id'") && err.contains("continual"), "{err}");
+    assert!(
+        err.contains("unknown protocol 'bogus-id'") && err.contains("continual"),
+        "{err}"
+    );
 }
