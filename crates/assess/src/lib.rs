@@ -53,12 +53,14 @@ pub mod normalise;
 pub mod params;
 pub mod persist;
 pub mod render;
+pub mod trajectory;
 
 pub use detect::{auc, peak_windowed, percentile, roc_curve, Confusion, RocPoint};
 pub use error::{AssessError, Result};
 pub use model::{
-    AssessmentModel, Assessor, FrameFeedback, JointFeedback, SequenceAssessment, Thresholds,
+    AssessmentModel, Assessor, Enrolment, FrameFeedback, JointFeedback, SequenceAssessment, Thresholds,
     JOINTS, OMEGA_DIM,
 };
+pub use trajectory::{dtw, Trajectory};
 pub use normalise::{Normaliser, StreamNormaliser};
-pub use params::{AssessParams, Calibration, Detection, FeedbackInput};
+pub use params::{AssessParams, Calibration, Detection, FeedbackInput, RepetitionScore};

@@ -41,7 +41,8 @@ use som_core::{
 use crate::detect::{mistake_frames, peak_windowed, percentile};
 use crate::error::{AssessError, Result};
 use crate::normalise::{Normaliser, StreamNormaliser};
-use crate::params::{AssessParams, Detection, FeedbackInput};
+use crate::params::{AssessParams, Detection, FeedbackInput, RepetitionScore};
+use crate::trajectory::{dtw, Trajectory};
 
 /// The number of joints of the common body.
 pub const JOINTS: usize = 13;
@@ -63,6 +64,24 @@ pub struct Thresholds {
     pub held_out_scores: Vec<f64>,
     /// The same for f_b.
     pub held_out_scores_baseline: Vec<f64>,
+    /// The calibrated threshold on the trajectory score ([`RepetitionScore::Trajectory`]) for f_Omega, if
+    /// calibrated. After [`AssessmentModel::enrol`], the enrolled person's threshold.
+    #[serde(default)]
+    pub trajectory: Option<f64>,
+    /// The same for f_b.
+    #[serde(default)]
+    pub trajectory_baseline: Option<f64>,
+    /// The trajectory scores of the held-out correct repetitions the calibration used (f_Omega, f_b).
+    #[serde(default)]
+    pub held_out_trajectory: Vec<f64>,
+    /// The same for f_b.
+    #[serde(default)]
+    pub held_out_trajectory_baseline: Vec<f64>,
+    /// Enrolment thresholds: for k = 1, 2, ... enrolled repetitions, the factor on the person's own level
+    /// (see [`AssessmentModel::enrol`]) for f_Omega and f_b, calibrated by simulated enrolment of held-out
+    /// training people. Empty when the calibration had no group with two or more repetitions.
+    #[serde(default)]
+    pub enrol_factors: Vec<(f64, f64)>,
 }
 
 impl Thresholds {
@@ -74,6 +93,19 @@ impl Thresholds {
     /// The f_b threshold in force.
     pub fn threshold_baseline(&self) -> f64 {
         self.calibrated_baseline.unwrap_or(self.fixed.threshold)
+    }
+
+    /// The threshold on the repetition score of `kind` (f_Omega, or f_b when `baseline`): the calibrated
+    /// one, else the fixed f_T.
+    pub fn repetition(&self, kind: RepetitionScore, baseline: bool) -> f64 {
+        match (kind, baseline) {
+            (RepetitionScore::PeakWindowed, false) => self.threshold(),
+            (RepetitionScore::PeakWindowed, true) => self.threshold_baseline(),
+            (RepetitionScore::Trajectory, false) => self.trajectory.unwrap_or(self.fixed.threshold),
+            (RepetitionScore::Trajectory, true) => {
+                self.trajectory_baseline.unwrap_or(self.fixed.threshold)
+            }
+        }
     }
 
     /// The per-joint threshold of joint j: calibrated, else an equal share `threshold / sqrt(13)`.
@@ -134,10 +166,19 @@ pub struct SequenceAssessment {
     pub feedback: Vec<f64>,
     /// f_b per frame (NaN where undefined).
     pub feedback_baseline: Vec<f64>,
-    /// Peak windowed f_Omega (see [`crate::detect`]).
+    /// The repetition score in force ([`AssessParams::score`]): peak windowed f_Omega or the trajectory score.
     pub score: f64,
-    /// Peak windowed f_b.
+    /// The same for f_b.
     pub score_baseline: f64,
+    /// Peak windowed f_Omega (see [`crate::detect`]).
+    pub peak: f64,
+    /// Peak windowed f_b.
+    pub peak_baseline: f64,
+    /// The trajectory score of f_Omega's model (see [`crate::trajectory`]), when the model scores by
+    /// trajectory.
+    pub trajectory: Option<f64>,
+    /// The same for f_b.
+    pub trajectory_baseline: Option<f64>,
     /// Flagged by the f_Omega threshold in force.
     pub flagged: bool,
     /// Flagged by the f_b threshold in force.
@@ -157,7 +198,24 @@ pub struct AssessmentModel {
     pub(crate) integration: GammaGwr,
     pub(crate) baseline: GammaGwr,
     pub(crate) thresholds: Thresholds,
+    pub(crate) trajectories: Vec<Trajectory>,
+    pub(crate) enrolment: Option<Enrolment>,
 }
+
+/// Whom a model was enrolled for ([`AssessmentModel::enrol`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Enrolment {
+    /// The person's name or id, as given.
+    pub person: String,
+    /// The number of correct repetitions enrolled.
+    pub repetitions: usize,
+    /// The person's own level: the mean leave-one-out trajectory score of the enrolled repetitions
+    /// (f_Omega, f_b); the thresholds are factors times these.
+    pub level: (f64, f64),
+}
+
+/// The largest k the enrolment thresholds are calibrated for; more repetitions use k's factor.
+pub const MAX_ENROL_CALIBRATION: usize = 5;
 
 /// A repetition encoded for training: raw hip-relative poses (frames, 39), and per-frame unit factors.
 struct Encoded {
@@ -317,21 +375,19 @@ impl AssessmentModel {
         let folds = params.calibration.inner_folds.min(group_count);
         let mut scores = Vec::new();
         let mut scores_b = Vec::new();
+        let mut traj = (Vec::new(), Vec::new());
+        let mut ratios: Vec<(Vec<f64>, Vec<f64>)> =
+            vec![(Vec::new(), Vec::new()); MAX_ENROL_CALIBRATION];
         let mut joint_values: Vec<Vec<f64>> = vec![Vec::new(); JOINTS];
+        let by_trajectory = params.score == RepetitionScore::Trajectory;
         if folds >= 2 {
             for fold in 0..folds {
-                let (train_part, held): (Vec<&Encoded>, Vec<&Encoded>) = {
-                    let mut t = Vec::new();
-                    let mut h = Vec::new();
-                    for (e, g) in usable.iter().zip(&fold_of) {
-                        if g % folds == fold {
-                            h.push(e);
-                        } else {
-                            t.push(e);
-                        }
-                    }
-                    (t, h)
-                };
+                let train_part: Vec<&Encoded> = usable
+                    .iter()
+                    .zip(&fold_of)
+                    .filter(|(_, g)| *g % folds != fold)
+                    .map(|(e, _)| e)
+                    .collect();
                 let train_owned: Vec<Encoded> = train_part
                     .iter()
                     .map(|e| Encoded {
@@ -339,13 +395,35 @@ impl AssessmentModel {
                     })
                     .collect();
                 let inner = Self::fit_core(params, &train_owned, unit)?;
-                for e in held {
-                    inner.collect_scores(e, &mut scores, &mut scores_b, &mut joint_values)?;
+                let mut held_groups: Vec<(usize, Vec<(Vec<f64>, f64, f64)>)> = Vec::new();
+                for (e, g) in usable.iter().zip(&fold_of) {
+                    if *g % folds != fold {
+                        continue;
+                    }
+                    let a = inner.collect_scores(e, &mut scores, &mut scores_b, &mut joint_values)?;
+                    if let (Some(t), Some(tb)) = (a.trajectory, a.trajectory_baseline) {
+                        traj.0.push(t);
+                        traj.1.push(tb);
+                        let obs = inner.observed_poses(e.poses.view());
+                        match held_groups.iter_mut().find(|(h, _)| h == g) {
+                            Some((_, v)) => v.push((obs, t, tb)),
+                            None => held_groups.push((*g, vec![(obs, t, tb)])),
+                        }
+                    }
+                }
+                if by_trajectory {
+                    for (_, reps) in &held_groups {
+                        simulate_enrolment(reps, &mut ratios);
+                    }
                 }
             }
         } else {
             for e in &usable {
-                model.collect_scores(e, &mut scores, &mut scores_b, &mut joint_values)?;
+                let a = model.collect_scores(e, &mut scores, &mut scores_b, &mut joint_values)?;
+                if let (Some(t), Some(tb)) = (a.trajectory, a.trajectory_baseline) {
+                    traj.0.push(t);
+                    traj.1.push(tb);
+                }
             }
         }
         let c = params.calibration;
@@ -359,7 +437,121 @@ impl AssessmentModel {
         model.thresholds.joints = joints;
         model.thresholds.held_out_scores = scores;
         model.thresholds.held_out_scores_baseline = scores_b;
+        model.thresholds.trajectory = percentile(&traj.0, c.percentile).map(|v| v * c.margin);
+        model.thresholds.trajectory_baseline =
+            percentile(&traj.1, c.percentile).map(|v| v * c.margin);
+        model.thresholds.held_out_trajectory = traj.0;
+        model.thresholds.held_out_trajectory_baseline = traj.1;
+        model.thresholds.enrol_factors = ratios
+            .iter()
+            .map_while(|(r, rb)| {
+                Some((
+                    percentile(r, c.percentile)? * c.margin,
+                    percentile(rb, c.percentile)? * c.margin,
+                ))
+            })
+            .collect();
         Ok(model)
+    }
+
+    /// The normalised observed poses of an encoded repetition from its second frame on (the frames that have
+    /// a motion, as in training), `frames x 39` row-major.
+    fn observed_poses(&self, poses: ArrayView2<'_, f64>) -> Vec<f64> {
+        let mut out = Vec::with_capacity(poses.nrows().saturating_sub(1) * POSE_DIM);
+        let mut buf = vec![0.0; POSE_DIM];
+        for row in poses.rows().into_iter().skip(1) {
+            self.normaliser.pose.apply(&row.to_vec(), &mut buf);
+            out.extend_from_slice(&buf);
+        }
+        out
+    }
+
+    /// The trajectory scores (f_Omega, f_b) of normalised observed poses: the smallest DTW distance to any
+    /// stored trajectory. None without trajectories.
+    fn trajectory_scores(&self, observed: &[f64]) -> Option<(f64, f64)> {
+        if self.trajectories.is_empty() {
+            return None;
+        }
+        let mut best = (f64::INFINITY, f64::INFINITY);
+        for t in &self.trajectories {
+            let d = dtw(observed, &t.pose, POSE_DIM);
+            let db = if t.enrolled {
+                d
+            } else {
+                dtw(observed, &t.baseline, POSE_DIM)
+            };
+            best = (best.0.min(d), best.1.min(db));
+        }
+        Some(best)
+    }
+
+    /// Enrols a new person: `sequences` are k >= 1 of their correct repetitions. They join the learned
+    /// trajectories (as their observed normalised poses), and the trajectory thresholds become the person's
+    /// own: the factor calibrated for k (by simulated enrolment of held-out training people, see
+    /// [`Thresholds::enrol_factors`]) times the person's level, the mean leave-one-out trajectory score of
+    /// the enrolled repetitions (for k = 1, the repetition's score against the training trajectories).
+    /// The networks and the normalisation are not changed. Replaces an earlier enrolment. Needs a model
+    /// that scores by trajectory ([`RepetitionScore::Trajectory`]).
+    pub fn enrol(&mut self, person: &str, sequences: &[SkeletonSequence]) -> Result<()> {
+        if self.params.score != RepetitionScore::Trajectory {
+            return Err(AssessError::Param {
+                name: "score",
+                value: 0.0,
+                expected: "trajectory (enrolment adds trajectories)",
+            });
+        }
+        self.trajectories.retain(|t| !t.enrolled);
+        let mut reps = Vec::new();
+        for seq in sequences {
+            let poses = features::encode::hip_relative(seq, self.params.scaling)?;
+            if poses.nrows() < 3 {
+                continue;
+            }
+            let obs = self.observed_poses(poses.view());
+            let (t, tb) = self.trajectory_scores(&obs).unwrap_or((0.0, 0.0));
+            reps.push((obs, t, tb));
+        }
+        if reps.is_empty() {
+            return Err(AssessError::NotEnoughData {
+                given: sequences.len(),
+                usable: 0,
+            });
+        }
+        let level = enrolment_level(&reps, reps.len());
+        let k = reps.len();
+        if let Some(&(f, fb)) = self
+            .thresholds
+            .enrol_factors
+            .get(k.min(MAX_ENROL_CALIBRATION) - 1)
+            .or(self.thresholds.enrol_factors.last())
+        {
+            self.thresholds.trajectory = Some(f * level.0);
+            self.thresholds.trajectory_baseline = Some(fb * level.1);
+        }
+        for (obs, _, _) in reps {
+            self.trajectories.push(Trajectory {
+                frames: obs.len() / POSE_DIM,
+                baseline: obs.clone(),
+                pose: obs,
+                enrolled: true,
+            });
+        }
+        self.enrolment = Some(Enrolment {
+            person: person.to_string(),
+            repetitions: k,
+            level,
+        });
+        Ok(())
+    }
+
+    /// Whom the model was enrolled for, if anyone.
+    pub fn enrolment(&self) -> Option<&Enrolment> {
+        self.enrolment.as_ref()
+    }
+
+    /// The stored trajectories (learned and enrolled).
+    pub fn trajectories(&self) -> &[Trajectory] {
+        &self.trajectories
     }
 
     fn collect_scores(
@@ -368,10 +560,10 @@ impl AssessmentModel {
         scores: &mut Vec<f64>,
         scores_b: &mut Vec<f64>,
         joint_values: &mut [Vec<f64>],
-    ) -> Result<()> {
+    ) -> Result<SequenceAssessment> {
         let a = self.assess_poses(e.poses.view(), None)?;
-        scores.push(a.score);
-        scores_b.push(a.score_baseline);
+        scores.push(a.peak);
+        scores_b.push(a.peak_baseline);
         for frame in &a.frames {
             for (j, jf) in frame.joints.iter().enumerate() {
                 if let Some(v) = joint_values.get_mut(j) {
@@ -379,7 +571,7 @@ impl AssessmentModel {
                 }
             }
         }
-        Ok(())
+        Ok(a)
     }
 
     /// Trains the four networks on encoded repetitions, without calibration.
@@ -450,6 +642,29 @@ impl AssessmentModel {
             params.integration_epochs,
             &mut sub_seed(params.seed, 4),
         )?;
+        let mut trajectories = Vec::new();
+        if params.score == RepetitionScore::Trajectory {
+            for (omega, wp) in omegas.iter().zip(&pose_only) {
+                let mut si = GrowingNetwork::new_state(&integration);
+                let mut sb = GrowingNetwork::new_state(&baseline);
+                let mut pose = Vec::with_capacity(omega.nrows() * POSE_DIM);
+                let mut base = Vec::with_capacity(omega.nrows() * POSE_DIM);
+                for t in 0..omega.nrows() {
+                    let o = omega.row(t).to_vec();
+                    let bi = GrowingNetwork::infer(&integration, &mut si, &o)?.node;
+                    pose.extend_from_slice(&GrowingNetwork::weight(&integration, bi)[..POSE_DIM]);
+                    let w = wp.row(t).to_vec();
+                    let bb = GrowingNetwork::infer(&baseline, &mut sb, &w)?.node;
+                    base.extend_from_slice(GrowingNetwork::weight(&baseline, bb));
+                }
+                trajectories.push(Trajectory {
+                    frames: omega.nrows(),
+                    pose,
+                    baseline: base,
+                    enrolled: false,
+                });
+            }
+        }
         Ok(AssessmentModel {
             params: params.clone(),
             unit: unit.to_string(),
@@ -465,7 +680,14 @@ impl AssessmentModel {
                 joints: None,
                 held_out_scores: Vec::new(),
                 held_out_scores_baseline: Vec::new(),
+                trajectory: None,
+                trajectory_baseline: None,
+                held_out_trajectory: Vec::new(),
+                held_out_trajectory_baseline: Vec::new(),
+                enrol_factors: Vec::new(),
             },
+            trajectories,
+            enrolment: None,
         })
     }
 
@@ -601,22 +823,35 @@ impl AssessmentModel {
             .map(|f| f.feedback_baseline.unwrap_or(f64::NAN))
             .collect();
         let window = self.thresholds.fixed.window;
-        let score = peak_windowed(&feedback, window);
-        let score_baseline = peak_windowed(&feedback_baseline, window);
+        let peak = peak_windowed(&feedback, window);
+        let peak_baseline = peak_windowed(&feedback_baseline, window);
         let threshold = self.thresholds.threshold();
         let defined: Vec<f64> = feedback
             .iter()
             .map(|v| if v.is_finite() { *v } else { 0.0 })
             .collect();
+        let kind = self.params.score;
+        let trajectory = match kind {
+            RepetitionScore::Trajectory => self.trajectory_scores(&self.observed_poses(poses)),
+            RepetitionScore::PeakWindowed => None,
+        };
+        let (score, score_baseline) = match (kind, trajectory) {
+            (RepetitionScore::Trajectory, Some(t)) => t,
+            _ => (peak, peak_baseline),
+        };
         Ok(SequenceAssessment {
             frames,
             mistake_frames: mistake_frames(&defined, threshold, window),
-            flagged: score > threshold,
-            flagged_baseline: score_baseline > self.thresholds.threshold_baseline(),
+            flagged: score > self.thresholds.repetition(kind, false),
+            flagged_baseline: score_baseline > self.thresholds.repetition(kind, true),
             feedback,
             feedback_baseline,
             score,
             score_baseline,
+            peak,
+            peak_baseline,
+            trajectory: trajectory.map(|t| t.0),
+            trajectory_baseline: trajectory.map(|t| t.1),
         })
     }
 }
@@ -853,6 +1088,62 @@ impl<'m> Assessor<'m> {
     }
 }
 
+/// The level of k enrolled repetitions `(observed, score f_Omega, score f_b)` (scores against the learned
+/// trajectories): the mean over the first k of each one's leave-one-out score, the smaller of its own score
+/// and its DTW distance to the other enrolled repetitions.
+fn enrolment_level(reps: &[(Vec<f64>, f64, f64)], k: usize) -> (f64, f64) {
+    let k = k.min(reps.len()).max(1);
+    let mut sum = (0.0, 0.0);
+    for i in 0..k {
+        let mut own = (reps[i].1, reps[i].2);
+        for j in 0..k {
+            if i != j {
+                let d = dtw(&reps[i].0, &reps[j].0, POSE_DIM);
+                own = (own.0.min(d), own.1.min(d));
+            }
+        }
+        sum = (sum.0 + own.0, sum.1 + own.1);
+    }
+    (sum.0 / k as f64, sum.1 / k as f64)
+}
+
+/// Simulated enrolment of one held-out person `(observed, score, score_b)` per correct repetition, in
+/// order: for each k the first k are enrolled and each later repetition's score (the smaller of its own and
+/// its distance to the enrolled ones) is divided by the level of the k enrolled; the ratios are pooled per k.
+fn simulate_enrolment(reps: &[(Vec<f64>, f64, f64)], ratios: &mut [(Vec<f64>, Vec<f64>)]) {
+    let n = reps.len();
+    let mut d = vec![0.0; n * n];
+    for i in 0..n {
+        for j in i + 1..n {
+            let v = dtw(&reps[i].0, &reps[j].0, POSE_DIM);
+            d[i * n + j] = v;
+            d[j * n + i] = v;
+        }
+    }
+    for (k1, (r, rb)) in ratios.iter_mut().enumerate() {
+        let k = k1 + 1;
+        if n <= k {
+            break;
+        }
+        let mut level = (0.0, 0.0);
+        for i in 0..k {
+            let mut own = (reps[i].1, reps[i].2);
+            for j in 0..k {
+                if i != j {
+                    own = (own.0.min(d[i * n + j]), own.1.min(d[i * n + j]));
+                }
+            }
+            level = (level.0 + own.0 / k as f64, level.1 + own.1 / k as f64);
+        }
+        for i in k..n {
+            let near = (0..k).map(|j| d[i * n + j]).fold(f64::INFINITY, f64::min);
+            let s = (reps[i].1.min(near), reps[i].2.min(near));
+            r.push(s.0 / level.0.max(1e-12));
+            rb.push(s.1 / level.1.max(1e-12));
+        }
+    }
+}
+
 /// Checks a model's inner consistency (used on load).
 pub(crate) fn validate(model: &AssessmentModel) -> std::result::Result<(), String> {
     model.params.check().map_err(|e| e.to_string())?;
@@ -891,6 +1182,17 @@ pub(crate) fn validate(model: &AssessmentModel) -> std::result::Result<(), Strin
     ] {
         if GrowingNetwork::context_depth(net) != 1 {
             return Err(format!("{name} network must have K = 1"));
+        }
+    }
+    for (i, tr) in model.trajectories.iter().enumerate() {
+        if tr.pose.len() != tr.frames * POSE_DIM
+            || tr.baseline.len() != tr.frames * POSE_DIM
+            || tr.pose.iter().chain(&tr.baseline).any(|v| !v.is_finite())
+        {
+            return Err(format!(
+                "trajectory {i} must hold {} x {POSE_DIM} finite values for both networks",
+                tr.frames
+            ));
         }
     }
     let t = &model.thresholds;

@@ -20,6 +20,23 @@ pub enum FeedbackInput {
     Observed,
 }
 
+/// How one number per repetition is formed from what the model says about it.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RepetitionScore {
+    /// The chapter's rule: the peak windowed f (f above the threshold for `window` consecutive frames).
+    /// Depends on execution speed: the prediction is one frame ahead, so a slower or faster correct
+    /// repetition leaves the learned step size.
+    #[default]
+    PeakWindowed,
+    /// Time-normalised comparison with the learned trajectories: the repetition's observed normalised poses
+    /// are aligned by dynamic time warping to each stored trajectory (the pose half of the G^I BMU weights
+    /// along every training repetition, for f_b the baseline network's BMU weights; plus the enrolled
+    /// person's own repetitions), and the score is the smallest mean distance along the warping path. Any
+    /// execution speed gives the same score for the same path through pose space.
+    Trajectory,
+}
+
 /// The chapter's mistake rule: f above `threshold` for `window` consecutive frames.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Detection {
@@ -104,6 +121,9 @@ pub struct AssessParams {
     pub feedback_input: FeedbackInput,
     /// The fixed threshold rule (the chapter's f_T, with a window adapted to short repetitions).
     pub detection: Detection,
+    /// The repetition score that is thresholded. Default [`RepetitionScore::PeakWindowed`] (the chapter's).
+    #[serde(default)]
+    pub score: RepetitionScore,
     /// The calibration of the data-driven threshold.
     pub calibration: Calibration,
     /// Seed of the networks' initialisation (ChaCha8).
@@ -123,6 +143,7 @@ impl Default for AssessParams {
             motion_weight: 0.5,
             feedback_input: FeedbackInput::Observed,
             detection: Detection::default(),
+            score: RepetitionScore::PeakWindowed,
             calibration: Calibration::default(),
             seed: 0,
         }

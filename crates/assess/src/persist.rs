@@ -1,5 +1,5 @@
 //! Model files: one versioned MessagePack document (`rmp_serde::to_vec_named`) holding the parameters, the
-//! unit, the normalisation, the thresholds and the four networks, each as a `som-core` snapshot (which
+//! unit, the normalisation, the thresholds, the four networks, the stored trajectories and the enrolment, each as a `som-core` snapshot (which
 //! validates itself on load). Loading checks the magic string and the version first, then every network, then
 //! the model's consistency (dimensions, K, finite thresholds), so a model that loads is usable.
 
@@ -7,7 +7,8 @@ use serde::{Deserialize, Serialize};
 use som_core::Network;
 
 use crate::error::{AssessError, Result};
-use crate::model::{network_gamma, network_gwr, validate, AssessmentModel, Thresholds};
+use crate::model::{network_gamma, network_gwr, validate, AssessmentModel, Enrolment, Thresholds};
+use crate::trajectory::Trajectory;
 use crate::normalise::Normaliser;
 use crate::params::AssessParams;
 
@@ -34,6 +35,10 @@ struct ModelFile {
     motion_network: Vec<u8>,
     integration_network: Vec<u8>,
     baseline_network: Vec<u8>,
+    #[serde(default)]
+    trajectories: Vec<Trajectory>,
+    #[serde(default)]
+    enrolment: Option<Enrolment>,
 }
 
 impl AssessmentModel {
@@ -50,6 +55,8 @@ impl AssessmentModel {
             motion_network: Network::Gwr(self.motion_net.clone()).to_snapshot()?,
             integration_network: Network::GammaGwr(self.integration.clone()).to_snapshot()?,
             baseline_network: Network::GammaGwr(self.baseline.clone()).to_snapshot()?,
+            trajectories: self.trajectories.clone(),
+            enrolment: self.enrolment.clone(),
         };
         rmp_serde::to_vec_named(&file).map_err(|e| AssessError::Encode(e.to_string()))
     }
@@ -94,6 +101,8 @@ impl AssessmentModel {
             unit: file.unit,
             normaliser: file.normaliser,
             thresholds: file.thresholds,
+            trajectories: file.trajectories,
+            enrolment: file.enrolment,
         };
         validate(&model).map_err(AssessError::Invalid)?;
         Ok(model)

@@ -273,3 +273,64 @@ fn pictures_show_red_joints_only_in_mistakes_and_a_fading_prediction() {
     features::draw::encode_gif(&wrong.frames, 33, &mut gif).unwrap();
     assert_eq!(&gif[..3], b"GIF");
 }
+
+/// The trajectory score separates mistakes, does not depend on execution speed, and enrolment adds the
+/// person's repetitions, sets their threshold and survives save and load.
+#[test]
+fn trajectory_score_and_enrolment() {
+    let mut params = fast_params();
+    params.score = assess::RepetitionScore::Trajectory;
+    // Three people, four correct repetitions each, inner folds by person.
+    let mut train = Vec::new();
+    let mut groups = Vec::new();
+    for s in 1..4 {
+        for r in 0..4 {
+            train.push(squat(s, None, r));
+            groups.push(s as u32);
+        }
+    }
+    let mut m = AssessmentModel::fit_grouped(&params, &train, &groups, "m").unwrap();
+    assert_eq!(m.trajectories().len(), train.len());
+    let t = m.thresholds();
+    assert!(t.trajectory.is_some() && t.trajectory_baseline.is_some());
+    assert!(!t.enrol_factors.is_empty(), "by-person folds calibrate enrolment");
+    let ok = squat(0, None, 5);
+    let a = m.assess(&ok).unwrap();
+    let score = a.trajectory.unwrap();
+    assert_eq!(a.score, score);
+    // The same repetition at half speed (every frame twice) scores about the same.
+    let order: Vec<usize> = (0..ok.frames()).flat_map(|t| [t, t]).collect();
+    let slow = SkeletonSequence::new(
+        ok.layout(),
+        ok.positions().select(ndarray::Axis(0), &order),
+        None,
+    )
+    .unwrap();
+    let slow_score = m.assess(&slow).unwrap().trajectory.unwrap();
+    assert!(
+        (slow_score - score).abs() < 0.25 * score,
+        "speed changed the score: {score} vs {slow_score}"
+    );
+    // Enrol person 0 with three correct repetitions.
+    let enrol: Vec<_> = (0..3).map(|r| squat(0, None, r)).collect();
+    m.enrol("person 0", &enrol).unwrap();
+    assert_eq!(m.enrolment().unwrap().person, "person 0");
+    assert_eq!(m.enrolment().unwrap().repetitions, 3);
+    assert_eq!(m.trajectories().len(), train.len() + 3);
+    let after = m.assess(&ok).unwrap().trajectory.unwrap();
+    assert!(after <= score + 1e-12, "enrolled references can only bring it closer");
+    let wrong = m.assess(&squat(0, Some(Mistake::TooShallow), 5)).unwrap();
+    assert!(wrong.score > after, "mistake {} vs correct {after}", wrong.score);
+    let bytes = m.to_bytes().unwrap();
+    let back = AssessmentModel::from_bytes(&bytes).unwrap();
+    assert_eq!(back.enrolment(), m.enrolment());
+    let (x, y) = (back.assess(&ok).unwrap(), m.assess(&ok).unwrap());
+    assert_eq!((x.score, x.score_baseline, x.flagged), (y.score, y.score_baseline, y.flagged));
+    assert_eq!(back.thresholds(), m.thresholds());
+    // Re-enrolling replaces the earlier enrolment.
+    m.enrol("person 0 again", &enrol[..1]).unwrap();
+    assert_eq!(m.trajectories().len(), train.len() + 1);
+    // The chapter's score cannot enrol.
+    let mut plain = model().clone();
+    assert!(plain.enrol("x", &enrol).is_err());
+}
