@@ -58,9 +58,9 @@ pub mod trajectory;
 pub use detect::{auc, peak_windowed, percentile, roc_curve, Confusion, RocPoint};
 pub use error::{AssessError, Result};
 pub use model::{
-    AssessmentModel, Assessor, Enrolment, FrameFeedback, JointFeedback, SequenceAssessment, Thresholds,
-    JOINTS, OMEGA_DIM,
+    AssessmentModel, Assessor, Enrolment, FrameFeedback, JointFeedback, SequenceAssessment,
+    Thresholds, JOINTS, OMEGA_DIM,
 };
-pub use trajectory::{dtw, Trajectory};
 pub use normalise::{Normaliser, StreamNormaliser};
 pub use params::{AssessParams, Calibration, Detection, FeedbackInput, RepetitionScore};
+pub use trajectory::{dtw, Trajectory};

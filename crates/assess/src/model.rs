@@ -395,12 +395,13 @@ impl AssessmentModel {
                     })
                     .collect();
                 let inner = Self::fit_core(params, &train_owned, unit)?;
-                let mut held_groups: Vec<(usize, Vec<(Vec<f64>, f64, f64)>)> = Vec::new();
+                let mut held_groups: Vec<(usize, Vec<Scored>)> = Vec::new();
                 for (e, g) in usable.iter().zip(&fold_of) {
                     if *g % folds != fold {
                         continue;
                     }
-                    let a = inner.collect_scores(e, &mut scores, &mut scores_b, &mut joint_values)?;
+                    let a =
+                        inner.collect_scores(e, &mut scores, &mut scores_b, &mut joint_values)?;
                     if let (Some(t), Some(tb)) = (a.trajectory, a.trajectory_baseline) {
                         traj.0.push(t);
                         traj.1.push(tb);
@@ -1088,10 +1089,14 @@ impl<'m> Assessor<'m> {
     }
 }
 
+/// A repetition's normalised observed poses and its trajectory scores (f_Omega, f_b) against the learned
+/// paths.
+type Scored = (Vec<f64>, f64, f64);
+
 /// The level of k enrolled repetitions `(observed, score f_Omega, score f_b)` (scores against the learned
 /// trajectories): the mean over the first k of each one's leave-one-out score, the smaller of its own score
 /// and its DTW distance to the other enrolled repetitions.
-fn enrolment_level(reps: &[(Vec<f64>, f64, f64)], k: usize) -> (f64, f64) {
+fn enrolment_level(reps: &[Scored], k: usize) -> (f64, f64) {
     let k = k.min(reps.len()).max(1);
     let mut sum = (0.0, 0.0);
     for i in 0..k {
@@ -1110,7 +1115,7 @@ fn enrolment_level(reps: &[(Vec<f64>, f64, f64)], k: usize) -> (f64, f64) {
 /// Simulated enrolment of one held-out person `(observed, score, score_b)` per correct repetition, in
 /// order: for each k the first k are enrolled and each later repetition's score (the smaller of its own and
 /// its distance to the enrolled ones) is divided by the level of the k enrolled; the ratios are pooled per k.
-fn simulate_enrolment(reps: &[(Vec<f64>, f64, f64)], ratios: &mut [(Vec<f64>, Vec<f64>)]) {
+fn simulate_enrolment(reps: &[Scored], ratios: &mut [(Vec<f64>, Vec<f64>)]) {
     let n = reps.len();
     let mut d = vec![0.0; n * n];
     for i in 0..n {

@@ -8,9 +8,9 @@ use som_core::Network;
 
 use crate::error::{AssessError, Result};
 use crate::model::{network_gamma, network_gwr, validate, AssessmentModel, Enrolment, Thresholds};
-use crate::trajectory::Trajectory;
 use crate::normalise::Normaliser;
 use crate::params::AssessParams;
+use crate::trajectory::Trajectory;
 
 /// The model format this build writes and reads.
 pub const FORMAT_VERSION: u32 = 1;

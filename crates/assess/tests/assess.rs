@@ -293,7 +293,10 @@ fn trajectory_score_and_enrolment() {
     assert_eq!(m.trajectories().len(), train.len());
     let t = m.thresholds();
     assert!(t.trajectory.is_some() && t.trajectory_baseline.is_some());
-    assert!(!t.enrol_factors.is_empty(), "by-person folds calibrate enrolment");
+    assert!(
+        !t.enrol_factors.is_empty(),
+        "by-person folds calibrate enrolment"
+    );
     let ok = squat(0, None, 5);
     let a = m.assess(&ok).unwrap();
     let score = a.trajectory.unwrap();
@@ -318,14 +321,24 @@ fn trajectory_score_and_enrolment() {
     assert_eq!(m.enrolment().unwrap().repetitions, 3);
     assert_eq!(m.trajectories().len(), train.len() + 3);
     let after = m.assess(&ok).unwrap().trajectory.unwrap();
-    assert!(after <= score + 1e-12, "enrolled references can only bring it closer");
+    assert!(
+        after <= score + 1e-12,
+        "enrolled references can only bring it closer"
+    );
     let wrong = m.assess(&squat(0, Some(Mistake::TooShallow), 5)).unwrap();
-    assert!(wrong.score > after, "mistake {} vs correct {after}", wrong.score);
+    assert!(
+        wrong.score > after,
+        "mistake {} vs correct {after}",
+        wrong.score
+    );
     let bytes = m.to_bytes().unwrap();
     let back = AssessmentModel::from_bytes(&bytes).unwrap();
     assert_eq!(back.enrolment(), m.enrolment());
     let (x, y) = (back.assess(&ok).unwrap(), m.assess(&ok).unwrap());
-    assert_eq!((x.score, x.score_baseline, x.flagged), (y.score, y.score_baseline, y.flagged));
+    assert_eq!(
+        (x.score, x.score_baseline, x.flagged),
+        (y.score, y.score_baseline, y.flagged)
+    );
     assert_eq!(back.thresholds(), m.thresholds());
     // Re-enrolling replaces the earlier enrolment.
     m.enrol("person 0 again", &enrol[..1]).unwrap();
