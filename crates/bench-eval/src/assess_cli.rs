@@ -78,6 +78,14 @@ pub struct AssessTrainCmd {
     /// Seed of the networks' initialisation.
     #[arg(long, default_value_t = 7)]
     pub seed: u64,
+    /// Enrol a new person after training: skeleton CSV files of their correct repetitions (one repetition
+    /// per `sequence` value). They join the learned trajectories and set the person's own threshold; the
+    /// model file records the person (the CSV's `subject` value, or `--enrol-name`).
+    #[arg(long, num_args = 1..)]
+    pub enrol: Vec<PathBuf>,
+    /// The enrolled person's name (default: the `subject` column of the enrolment files).
+    #[arg(long)]
+    pub enrol_name: Option<String>,
 }
 
 /// What `assess-train` did.
@@ -97,6 +105,36 @@ pub struct TrainSummary {
     pub seconds: f64,
     /// The exported CSV, if any, and its sequences.
     pub exported: Option<(String, Vec<String>)>,
+    /// Whom the model was enrolled for, if `--enrol` was given.
+    pub enrolment: Option<assess::Enrolment>,
+}
+
+/// Reads a skeleton CSV file: one `(sequence id, subject, repetition)` per `sequence` value, in file order.
+pub fn read_skeleton_csv(path: &Path) -> Result<Vec<(String, String, SkeletonSequence)>> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut lines = text.lines().filter(|l| !l.trim().is_empty());
+    let header = parse_header(lines.next().unwrap_or(""))
+        .with_context(|| format!("{}: header", path.display()))?;
+    let mut out: Vec<(String, String, Vec<Array2<f64>>)> = Vec::new();
+    for (i, line) in lines.enumerate() {
+        let (seq, frame) = parse_row(&header, line)
+            .with_context(|| format!("{}: row {}", path.display(), i + 2))?;
+        let subject = line.split(',').nth(1).unwrap_or("").trim().to_string();
+        match out.last_mut() {
+            Some((s, _, frames)) if *s == seq => frames.push(frame),
+            _ => out.push((seq, subject, vec![frame])),
+        }
+    }
+    out.into_iter()
+        .map(|(seq, subject, frames)| {
+            let views: Vec<_> = frames.iter().map(|f| f.view()).collect();
+            let positions = ndarray::stack(ndarray::Axis(0), &views)?;
+            let skeleton = SkeletonSequence::new(header.layout, positions, None)
+                .with_context(|| format!("{}: sequence {seq}", path.display()))?;
+            Ok((seq, subject, skeleton))
+        })
+        .collect()
 }
 
 fn load(cmd: &AssessTrainCmd) -> Result<AssessmentData> {
@@ -169,7 +207,21 @@ pub fn run_assess_train(cmd: &AssessTrainCmd) -> Result<TrainSummary> {
     }
     let params = protocol_params(cmd.seed, false);
     let start = Instant::now();
-    let model = AssessmentModel::fit_grouped(&params, &train, &groups, &data.unit)?;
+    let mut model = AssessmentModel::fit_grouped(&params, &train, &groups, &data.unit)?;
+    if !cmd.enrol.is_empty() {
+        let mut seqs = Vec::new();
+        let mut subjects = Vec::new();
+        for path in &cmd.enrol {
+            for (_, subject, skeleton) in read_skeleton_csv(path)? {
+                subjects.push(subject);
+                seqs.push(skeleton);
+            }
+        }
+        subjects.sort();
+        subjects.dedup();
+        let name = cmd.enrol_name.clone().unwrap_or_else(|| subjects.join("+"));
+        model.enrol(&name, &seqs)?;
+    }
     let seconds = start.elapsed().as_secs_f64();
     let bytes = model.to_bytes()?;
     std::fs::write(&cmd.out, bytes).with_context(|| format!("writing {}", cmd.out.display()))?;
@@ -208,9 +260,11 @@ pub fn run_assess_train(cmd: &AssessTrainCmd) -> Result<TrainSummary> {
         repetitions: train.len(),
         nodes: model.node_counts(),
         thresholds: json!({"calibrated": t.calibrated, "calibrated_baseline": t.calibrated_baseline,
+            "trajectory": t.trajectory, "trajectory_baseline": t.trajectory_baseline,
             "fixed": t.fixed.threshold, "window": t.fixed.window}),
         seconds,
         exported,
+        enrolment: model.enrolment().cloned(),
     })
 }
 
@@ -454,11 +508,41 @@ pub fn run_assess<R: BufRead, W: Write>(cmd: &AssessCmd, input: R, out: &mut W) 
     let mut current = String::new();
     let mut flagged_frames = 0usize;
     let mut samples = Vec::new();
-    let finish = |out: &mut W, seq: &str, flagged: usize| -> Result<()> {
+    let mut frames_seen: Vec<Array2<f64>> = Vec::new();
+    let finish = |out: &mut W,
+                  seq: &str,
+                  flagged: usize,
+                  frames: &[Array2<f64>],
+                  layout: Option<Layout>|
+     -> Result<()> {
         if !json_out && !seq.is_empty() {
+            // With a trajectory-scoring model, also the verdict on the whole repetition.
+            let verdict = match (model.params().score, layout) {
+                (assess::RepetitionScore::Trajectory, Some(layout)) if frames.len() >= 3 => {
+                    let views: Vec<_> = frames.iter().map(|f| f.view()).collect();
+                    let seq = SkeletonSequence::new(
+                        layout,
+                        ndarray::stack(ndarray::Axis(0), &views)?,
+                        None,
+                    )?;
+                    let a = model.assess(&seq)?;
+                    let t = model.thresholds().repetition(model.params().score, false);
+                    format!(
+                        "; repetition score {:.3} {} {:.3}{}: {}",
+                        a.score,
+                        if a.flagged { ">" } else { "<=" },
+                        t,
+                        model
+                            .enrolment()
+                            .map_or(String::new(), |e| format!(" (threshold of {})", e.person)),
+                        if a.flagged { "incorrect" } else { "correct" }
+                    )
+                }
+                _ => String::new(),
+            };
             writeln!(
                 out,
-                "{seq}: {}",
+                "{seq}: {}{verdict}",
                 if flagged > 0 {
                     format!("mistake detected ({flagged} frames)")
                 } else {
@@ -496,7 +580,8 @@ pub fn run_assess<R: BufRead, W: Write>(cmd: &AssessCmd, input: R, out: &mut W) 
             Err(e) => return Err(e.context(format!("{}: line {line_number}", cmd.input))),
         };
         if sequence != current || assessor.is_none() {
-            finish(out, &current, flagged_frames)?;
+            finish(out, &current, flagged_frames, &frames_seen, Some(h.layout))?;
+            frames_seen.clear();
             current = sequence.clone();
             flagged_frames = 0;
             assessor = Some(model.assessor());
@@ -516,6 +601,9 @@ pub fn run_assess<R: BufRead, W: Write>(cmd: &AssessCmd, input: R, out: &mut W) 
             Err(e) => return Err(anyhow!(e).context(format!("{}: line {line_number}", cmd.input))),
         };
         flagged_frames += feedback.mistake as usize;
+        if !json_out {
+            frames_seen.push(frame.clone());
+        }
         let continuation = if cmd.predict > 0 {
             let c = a.continuation(cmd.predict)?;
             Some(
@@ -540,7 +628,13 @@ pub fn run_assess<R: BufRead, W: Write>(cmd: &AssessCmd, input: R, out: &mut W) 
         out.flush()?;
         samples.push(start.elapsed().as_secs_f64() * 1e6);
     }
-    finish(out, &current, flagged_frames)?;
+    finish(
+        out,
+        &current,
+        flagged_frames,
+        &frames_seen,
+        header.as_ref().map(|h| h.layout),
+    )?;
     if header.is_none() {
         bail!("{}: no header line", cmd.input);
     }
@@ -569,6 +663,53 @@ pub fn run_assess_stdio(cmd: &AssessCmd) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn assess_train_enrols_a_person_from_skeleton_csv_files() {
+        let dir = tempfile::tempdir().unwrap();
+        let data = synthetic_data(7, 5).unwrap();
+        let enrol_file = dir.path().join("enrol.csv");
+        let mut file = std::fs::File::create(&enrol_file).unwrap();
+        let mine: Vec<_> = data
+            .repetitions
+            .iter()
+            .filter(|r| r.movement == 1 && r.subject == 1 && r.correct)
+            .take(2)
+            .collect();
+        for (i, r) in mine.iter().enumerate() {
+            write_skeleton_csv(
+                &mut file,
+                i == 0,
+                &format!("rep{i}"),
+                1,
+                "squat",
+                &r.skeleton,
+            )
+            .unwrap();
+        }
+        drop(file);
+        let back = read_skeleton_csv(&enrol_file).unwrap();
+        assert_eq!(back.len(), 2);
+        assert_eq!(back[0].2.positions(), mine[0].skeleton.positions());
+        let cmd = AssessTrainCmd {
+            dataset: "synthetic".into(),
+            movement: 1,
+            subject: None,
+            exclude_subject: Some(1),
+            holdout: 0,
+            out: dir.path().join("m.model"),
+            export_csv: None,
+            datasets: None,
+            seed: 7,
+            enrol: vec![enrol_file],
+            enrol_name: None,
+        };
+        let summary = run_assess_train(&cmd).unwrap();
+        let e = summary.enrolment.expect("enrolled");
+        assert_eq!((e.person.as_str(), e.repetitions), ("1", 2));
+        let model = load_model(&cmd.out).unwrap();
+        assert_eq!(model.enrolment(), Some(&e));
+    }
 
     #[test]
     fn header_recognises_layouts_in_any_order_and_rejects_others() {
