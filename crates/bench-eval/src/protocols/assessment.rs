@@ -1215,9 +1215,7 @@ fn shortfalls(single: &[&Tested], multi: &RowStats, enrol: &[EnrolRow]) -> Strin
     let standing = if ahead {
         "ahead of f_b".to_string()
     } else {
-        format!(
-            "not ahead of f_b (differences {d_auc:+.3} in AUC, {d_tnr:+.3} in TNR at TPR 0.97)"
-        )
+        format!("not ahead of f_b (differences {d_auc:+.3} in AUC, {d_tnr:+.3} in TNR at TPR 0.97)")
     };
     text.push_str(&format!(
         "- Single-subject (goal TPR and TNR >= 0.97, f_Omega ahead of f_b): {} TPR {tpr:.2}, TNR {tnr:.2} \
@@ -1247,7 +1245,11 @@ fn shortfalls(single: &[&Tested], multi: &RowStats, enrol: &[EnrolRow]) -> Strin
              (relative AUC {a3:.2}). Without enrolment (k = 0, the multi-subject setting) TPR {}, TNR {} at the \
              threshold calibrated on held-out people: between people the correct executions differ as much as \
              a mistake does. The enrolled person's own repetitions as references, and a threshold relative to \
-             their own level, remove most of that.\n",
+             their own level, recover most of the ranking (relative AUC {a3:.2} at k = 3). What stops the goal: \
+             the factor is the largest score / level ratio over every simulated enrolment of the held-out \
+             training people (9 people x their other 10 - k correct repetitions), so it is set by the least \
+             consistent training person: TNR stays above the goal and TPR pays for it; a lower percentile of \
+             the same ratios would trade the two, and was not chosen after seeing these numbers.\n",
             if t3 >= 0.9 && n3 >= 0.9 { "met." } else { "not met." },
             fmt(multi.calibrated.tpr()),
             fmt(multi.calibrated.tnr()),
