@@ -207,7 +207,13 @@ pub fn run_assess_train(cmd: &AssessTrainCmd) -> Result<TrainSummary> {
     }
     let params = protocol_params(cmd.seed, false);
     let start = Instant::now();
-    let mut model = AssessmentModel::fit_grouped(&params, &train, &groups, &data.unit)?;
+    // One person: inner folds over their repetitions (by person there would be one fold, and the threshold
+    // would come from the training repetitions themselves).
+    let mut model = if people.len() == 1 || cmd.subject.is_some() {
+        AssessmentModel::fit(&params, &train, &data.unit)?
+    } else {
+        AssessmentModel::fit_grouped(&params, &train, &groups, &data.unit)?
+    };
     if !cmd.enrol.is_empty() {
         let mut seqs = Vec::new();
         let mut subjects = Vec::new();
@@ -558,7 +564,7 @@ pub fn run_assess<R: BufRead, W: Write>(cmd: &AssessCmd, input: R, out: &mut W) 
         if line.trim().is_empty() {
             continue;
         }
-        let start = Instant::now();
+        let mut start = Instant::now();
         let Some(h) = &header else {
             header = Some(
                 parse_header(&line)
@@ -582,6 +588,8 @@ pub fn run_assess<R: BufRead, W: Write>(cmd: &AssessCmd, input: R, out: &mut W) 
         if sequence != current || assessor.is_none() {
             finish(out, &current, flagged_frames, &frames_seen, Some(h.layout))?;
             frames_seen.clear();
+            // The verdict on the finished repetition is not part of this frame's latency.
+            start = Instant::now();
             current = sequence.clone();
             flagged_frames = 0;
             assessor = Some(model.assessor());
