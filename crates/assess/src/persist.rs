@@ -1,5 +1,6 @@
-//! Model files: one versioned MessagePack document with a checksum trailer (`som_core::persist`) (`rmp_serde::to_vec_named`) holding the parameters, the
-//! unit, the normalisation, the thresholds and the four networks, each as a `som-core` snapshot (which
+//! Model files: one versioned MessagePack document (`rmp_serde::to_vec_named`) with a checksum trailer
+//! (`som_core::persist`), holding the parameters, the unit, the normalisation, the thresholds, the stored
+//! trajectories, the enrolment and the four networks, each as a `som-core` snapshot (which
 //! validates itself on load). Loading checks the magic string and the version first, then every network, then
 //! the model's consistency (dimensions, K, finite thresholds), so a model that loads is usable.
 
@@ -7,9 +8,10 @@ use serde::{Deserialize, Serialize};
 use som_core::Network;
 
 use crate::error::{AssessError, Result};
-use crate::model::{network_gamma, network_gwr, validate, AssessmentModel, Thresholds};
+use crate::model::{network_gamma, network_gwr, validate, AssessmentModel, Enrolment, Thresholds};
 use crate::normalise::Normaliser;
 use crate::params::AssessParams;
+use crate::trajectory::Trajectory;
 
 /// The model format this build writes and reads.
 pub const FORMAT_VERSION: u32 = 1;
@@ -28,6 +30,10 @@ struct ModelFile {
     motion_network: Vec<u8>,
     integration_network: Vec<u8>,
     baseline_network: Vec<u8>,
+    #[serde(default)]
+    trajectories: Vec<Trajectory>,
+    #[serde(default)]
+    enrolment: Option<Enrolment>,
 }
 
 impl AssessmentModel {
@@ -44,6 +50,8 @@ impl AssessmentModel {
             motion_network: Network::Gwr(self.motion_net.clone()).to_snapshot()?,
             integration_network: Network::GammaGwr(self.integration.clone()).to_snapshot()?,
             baseline_network: Network::GammaGwr(self.baseline.clone()).to_snapshot()?,
+            trajectories: self.trajectories.clone(),
+            enrolment: self.enrolment.clone(),
         };
         rmp_serde::to_vec_named(&file)
             .map(som_core::persist::seal)
@@ -78,6 +86,8 @@ impl AssessmentModel {
             unit: file.unit,
             normaliser: file.normaliser,
             thresholds: file.thresholds,
+            trajectories: file.trajectories,
+            enrolment: file.enrolment,
         };
         validate(&model).map_err(AssessError::Invalid)?;
         Ok(model)

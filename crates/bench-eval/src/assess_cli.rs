@@ -20,7 +20,8 @@ use std::time::Instant;
 use anyhow::{anyhow, bail, Context as _, Result};
 use assess::{AssessmentModel, Assessor, FrameFeedback, JOINTS};
 use clap::Args;
-use features::SkeletonSequence;
+use features::{Layout, SkeletonSequence};
+use ndarray::Array2;
 use serde::Serialize;
 use serde_json::json;
 
@@ -85,6 +86,14 @@ pub struct AssessTrainCmd {
     /// Seed of the networks' initialisation.
     #[arg(long, default_value_t = 7)]
     pub seed: u64,
+    /// Enrol a new person after training: skeleton CSV files of their correct repetitions (one repetition
+    /// per `sequence` value). They join the learned trajectories and set the person's own threshold; the
+    /// model file records the person (the CSV's `subject` value, or `--enrol-name`).
+    #[arg(long, num_args = 1..)]
+    pub enrol: Vec<PathBuf>,
+    /// The enrolled person's name (default: the `subject` column of the enrolment files).
+    #[arg(long)]
+    pub enrol_name: Option<String>,
 }
 
 /// What `assess-train` did.
@@ -104,6 +113,23 @@ pub struct TrainSummary {
     pub seconds: f64,
     /// The exported CSV, if any, and its sequences.
     pub exported: Option<(String, Vec<String>)>,
+    /// Whom the model was enrolled for, if `--enrol` was given.
+    pub enrolment: Option<assess::Enrolment>,
+}
+
+/// Reads a skeleton CSV file: one `(sequence id, subject, repetition)` per `sequence` value, in file order.
+pub fn read_skeleton_csv(path: &Path) -> Result<Vec<(String, String, SkeletonSequence)>> {
+    let dataset = datasets::generic_csv::load(path, &Default::default())?;
+    dataset
+        .sequences
+        .iter()
+        .map(|s| {
+            let skeleton = s
+                .skeleton()
+                .with_context(|| format!("{}: sequence {}", path.display(), s.id))?;
+            Ok((s.id.clone(), s.subject.to_string(), skeleton))
+        })
+        .collect()
 }
 
 fn load(cmd: &AssessTrainCmd) -> Result<AssessmentData> {
@@ -184,7 +210,27 @@ pub fn run_assess_train(cmd: &AssessTrainCmd) -> Result<TrainSummary> {
     }
     let params = protocol_params(cmd.seed, false);
     let start = Instant::now();
-    let model = AssessmentModel::fit_grouped(&params, &train, &groups, &data.unit)?;
+    // One person: inner folds over their repetitions (by person there would be one fold, and the threshold
+    // would come from the training repetitions themselves).
+    let mut model = if people.len() == 1 || cmd.subject.is_some() {
+        AssessmentModel::fit(&params, &train, &data.unit)?
+    } else {
+        AssessmentModel::fit_grouped(&params, &train, &groups, &data.unit)?
+    };
+    if !cmd.enrol.is_empty() {
+        let mut seqs = Vec::new();
+        let mut subjects = Vec::new();
+        for path in &cmd.enrol {
+            for (_, subject, skeleton) in read_skeleton_csv(path)? {
+                subjects.push(subject);
+                seqs.push(skeleton);
+            }
+        }
+        subjects.sort();
+        subjects.dedup();
+        let name = cmd.enrol_name.clone().unwrap_or_else(|| subjects.join("+"));
+        model.enrol(&name, &seqs)?;
+    }
     let seconds = start.elapsed().as_secs_f64();
     let bytes = model.to_bytes()?;
     crate::output::write_file(&cmd.out, &bytes)?;
@@ -220,9 +266,11 @@ pub fn run_assess_train(cmd: &AssessTrainCmd) -> Result<TrainSummary> {
         repetitions: train.len(),
         nodes: model.node_counts(),
         thresholds: json!({"calibrated": t.calibrated, "calibrated_baseline": t.calibrated_baseline,
+            "trajectory": t.trajectory, "trajectory_baseline": t.trajectory_baseline,
             "fixed": t.fixed.threshold, "window": t.fixed.window}),
         seconds,
         exported,
+        enrolment: model.enrolment().cloned(),
     })
 }
 
@@ -449,11 +497,41 @@ pub fn run_assess<R: BufRead, W: Write>(cmd: &AssessCmd, input: R, out: &mut W) 
     let mut current = String::new();
     let mut flagged_frames = 0usize;
     let mut samples = Vec::new();
-    let finish = |out: &mut W, seq: &str, flagged: usize| -> Result<()> {
+    let mut frames_seen: Vec<Array2<f64>> = Vec::new();
+    let finish = |out: &mut W,
+                  seq: &str,
+                  flagged: usize,
+                  frames: &[Array2<f64>],
+                  layout: Option<Layout>|
+     -> Result<()> {
         if !json_out && !seq.is_empty() {
+            // With a trajectory-scoring model, also the verdict on the whole repetition.
+            let verdict = match (model.params().score, layout) {
+                (assess::RepetitionScore::Trajectory, Some(layout)) if frames.len() >= 3 => {
+                    let views: Vec<_> = frames.iter().map(|f| f.view()).collect();
+                    let seq = SkeletonSequence::new(
+                        layout,
+                        ndarray::stack(ndarray::Axis(0), &views)?,
+                        None,
+                    )?;
+                    let a = model.assess(&seq)?;
+                    let t = model.thresholds().repetition(model.params().score, false);
+                    format!(
+                        "; repetition score {:.3} {} {:.3}{}: {}",
+                        a.score,
+                        if a.flagged { ">" } else { "<=" },
+                        t,
+                        model
+                            .enrolment()
+                            .map_or(String::new(), |e| format!(" (threshold of {})", e.person)),
+                        if a.flagged { "incorrect" } else { "correct" }
+                    )
+                }
+                _ => String::new(),
+            };
             writeln!(
                 out,
-                "{seq}: {}",
+                "{seq}: {}{verdict}",
                 if flagged > 0 {
                     format!("mistake detected ({flagged} frames)")
                 } else {
@@ -483,7 +561,7 @@ pub fn run_assess<R: BufRead, W: Write>(cmd: &AssessCmd, input: R, out: &mut W) 
         if line.trim().is_empty() {
             continue;
         }
-        let start = Instant::now();
+        let mut start = Instant::now();
         let Some(h) = &header else {
             header = Some(Header::parse(&line, line_number, source, None)?);
             continue;
@@ -502,7 +580,10 @@ pub fn run_assess<R: BufRead, W: Write>(cmd: &AssessCmd, input: R, out: &mut W) 
             Err(e) => return Err(e.into()),
         };
         if sequence != current || assessor.is_none() {
-            finish(out, &current, flagged_frames)?;
+            finish(out, &current, flagged_frames, &frames_seen, Some(h.layout))?;
+            frames_seen.clear();
+            // The verdict on the finished repetition is not part of this frame's latency.
+            start = Instant::now();
             current = sequence.clone();
             flagged_frames = 0;
             assessor = Some(model.assessor());
@@ -522,6 +603,9 @@ pub fn run_assess<R: BufRead, W: Write>(cmd: &AssessCmd, input: R, out: &mut W) 
             Err(e) => return Err(anyhow!(e).context(format!("{}: line {line_number}", cmd.input))),
         };
         flagged_frames += feedback.mistake as usize;
+        if !json_out {
+            frames_seen.push(frame.clone());
+        }
         let continuation = if cmd.predict > 0 {
             let c = a.continuation(cmd.predict)?;
             Some(
@@ -546,7 +630,13 @@ pub fn run_assess<R: BufRead, W: Write>(cmd: &AssessCmd, input: R, out: &mut W) 
         out.flush()?;
         samples.push(start.elapsed().as_secs_f64() * 1e6);
     }
-    finish(out, &current, flagged_frames)?;
+    finish(
+        out,
+        &current,
+        flagged_frames,
+        &frames_seen,
+        header.as_ref().map(|h| h.layout),
+    )?;
     if header.is_none() {
         bail!("{}: no header line", cmd.input);
     }
@@ -580,6 +670,53 @@ pub fn run_assess_stdio(cmd: &AssessCmd) -> Result<()> {
 mod tests {
     use super::*;
     use features::Layout;
+
+    #[test]
+    fn assess_train_enrols_a_person_from_skeleton_csv_files() {
+        let dir = tempfile::tempdir().unwrap();
+        let data = synthetic_data(7, 5).unwrap();
+        let enrol_file = dir.path().join("enrol.csv");
+        let mut file = std::fs::File::create(&enrol_file).unwrap();
+        let mine: Vec<_> = data
+            .repetitions
+            .iter()
+            .filter(|r| r.movement == 1 && r.subject == 1 && r.correct)
+            .take(2)
+            .collect();
+        for (i, r) in mine.iter().enumerate() {
+            write_skeleton_csv(
+                &mut file,
+                i == 0,
+                &format!("rep{i}"),
+                1,
+                "squat",
+                &r.skeleton,
+            )
+            .unwrap();
+        }
+        drop(file);
+        let back = read_skeleton_csv(&enrol_file).unwrap();
+        assert_eq!(back.len(), 2);
+        assert_eq!(back[0].2.positions(), mine[0].skeleton.positions());
+        let cmd = AssessTrainCmd {
+            dataset: "synthetic".into(),
+            movement: 1,
+            subject: None,
+            exclude_subject: Some(1),
+            holdout: 0,
+            out: dir.path().join("m.model"),
+            export_csv: None,
+            datasets: None,
+            seed: 7,
+            enrol: vec![enrol_file],
+            enrol_name: None,
+        };
+        let summary = run_assess_train(&cmd).unwrap();
+        let e = summary.enrolment.expect("enrolled");
+        assert_eq!((e.person.as_str(), e.repetitions), ("1", 2));
+        let model = load_model(&cmd.out).unwrap();
+        assert_eq!(model.enrolment(), Some(&e));
+    }
 
     #[test]
     fn rows_are_read_through_the_generic_csv_header_in_any_column_order() {
