@@ -9,6 +9,8 @@
 //! labelling = "frozen"         # frozen (default) | online: when the top layer's label histograms are counted
 //! decision_interval = 1        # one decision every n ready frames (architecture B: 10), default 1
 //! vote_window = 15             # frames of the streaming sliding-window majority, default 15
+//! sequence_vote = "majority"   # majority (default) | histograms: how a whole sequence is labelled
+//! motion_lag = 1               # motion M_t = P_t - P_(t-lag) (the chapter: 1), default 1
 //!
 //! [layers.pose1]               # one table per layer; the name is free except "pose" and "motion"
 //! inputs = ["pose"]            # sources ("pose", "motion") or layer names; `input = "pose"` also works
@@ -59,6 +61,10 @@ pub enum Normalization {
     MinMax,
     /// `(x - mean) / std` per dimension.
     ZScore,
+    /// `(x - p1) / (p99 - p1)` per dimension, p1 and p99 the 1st and 99th percentiles of the training
+    /// data (not clipped): min-max without letting a few outliers (tracking glitches, which dominate
+    /// the range of frame-to-frame motion) squash the bulk of the data into a sliver of [0, 1].
+    RobustMinMax,
     /// No scaling.
     None,
 }
@@ -74,6 +80,19 @@ pub enum Labelling {
     Frozen,
     /// During the top layer's training, by som-core's associative matrix (the chapter's description).
     Online,
+}
+
+/// How a sequence's label is formed from its frames.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SequenceVote {
+    /// The majority of the decisions' labels (ties to the lowest id; default).
+    #[default]
+    Majority,
+    /// The argmax of the summed, normalised label histograms of the top BMUs of all ready frames: every
+    /// frame votes with its node's whole class distribution instead of its winner only (a departure
+    /// from the chapter, which does not say how a sequence is labelled).
+    Histograms,
 }
 
 /// How the q vectors of a window combine.
@@ -198,17 +217,29 @@ pub struct ArchitectureConfig {
     pub decision_interval: usize,
     /// Length of the streaming sliding-window majority, in decisions.
     pub vote_window: usize,
+    /// How [`crate::Hierarchy::predict_sequence`] labels a whole sequence.
+    #[serde(default)]
+    pub sequence_vote: SequenceVote,
+    /// The motion's lag in frames: `M_t = P_t - P_{t-lag}` (`P_0` while `t < lag`). The chapter: 1.
+    #[serde(default = "one")]
+    pub motion_lag: usize,
     /// The layers (any order; the training order is topological, ties by name).
     pub layers: Vec<LayerConfig>,
 }
 
-const TOP_KEYS: [&str; 7] = [
+fn one() -> usize {
+    1
+}
+
+const TOP_KEYS: [&str; 9] = [
     "name",
     "seed",
     "normalization",
     "labelling",
     "decision_interval",
     "vote_window",
+    "sequence_vote",
+    "motion_lag",
     "layers",
 ];
 const LAYER_KEYS: [&str; 8] = [
@@ -472,6 +503,8 @@ impl ArchitectureConfig {
             labelling: get_enum(&doc, "top level", "labelling", Labelling::Frozen)?,
             decision_interval: get_usize(&doc, "top level", "decision_interval", 1)?,
             vote_window: get_usize(&doc, "top level", "vote_window", 15)?,
+            sequence_vote: get_enum(&doc, "top level", "sequence_vote", SequenceVote::Majority)?,
+            motion_lag: get_usize(&doc, "top level", "motion_lag", 1)?,
             layers,
         };
         config.validate()?;
@@ -500,6 +533,14 @@ impl ArchitectureConfig {
         doc.insert(
             "vote_window".into(),
             Value::Integer(self.vote_window as i64),
+        );
+        doc.insert(
+            "sequence_vote".into(),
+            Value::try_from(self.sequence_vote).expect("enum"),
+        );
+        doc.insert(
+            "motion_lag".into(),
+            Value::Integer(self.motion_lag as i64),
         );
         let mut layers = Table::new();
         for l in &self.layers {
@@ -534,6 +575,9 @@ impl ArchitectureConfig {
         }
         if self.vote_window < 1 {
             return Err(ConfigError::VoteWindow(self.vote_window));
+        }
+        if !(1..=MAX_WINDOW).contains(&self.motion_lag) {
+            return Err(ConfigError::MotionLag(self.motion_lag));
         }
         let mut names = BTreeMap::new();
         for (i, l) in self.layers.iter().enumerate() {
@@ -710,6 +754,8 @@ impl ArchitectureConfig {
             labelling: Labelling::Frozen,
             decision_interval: 1,
             vote_window: 15,
+            sequence_vote: SequenceVote::Majority,
+            motion_lag: 1,
             layers: vec![
                 LayerConfig::new("pose1", &["pose"], gwr(400, 0.7)).epochs(2),
                 LayerConfig::new("motion1", &["motion"], gwr(400, 0.8)).epochs(2),
@@ -746,6 +792,8 @@ impl ArchitectureConfig {
             labelling: Labelling::Frozen,
             decision_interval: 10,
             vote_window: 3,
+            sequence_vote: SequenceVote::Majority,
+            motion_lag: 1,
             layers: vec![
                 LayerConfig::new("pose1", &["pose"], gwr(400, 0.6)).epochs(2),
                 LayerConfig::new("motion1", &["motion"], gwr(400, 0.85)).epochs(2),

@@ -114,6 +114,9 @@ pub enum ConfigError {
     /// The pose and motion streams must meet only at the top.
     #[error("layer '{0}' is not the top but sees both the pose and the motion stream; the streams meet only at the top")]
     StreamsMeetEarly(String),
+    /// motion_lag must be in 1..=64.
+    #[error("motion_lag must be in 1..=64, got {0}")]
+    MotionLag(usize),
     /// decision_interval must be >= 1.
     #[error("decision_interval must be >= 1, got {0}")]
     DecisionInterval(usize),

@@ -108,7 +108,7 @@ pub mod stream;
 pub mod vote;
 
 pub use config::{
-    ArchitectureConfig, Input, Labelling, LayerConfig, Normalization, Pool, MAX_WINDOW,
+    ArchitectureConfig, Input, Labelling, LayerConfig, Normalization, Pool, SequenceVote, MAX_WINDOW,
 };
 pub use error::{ConfigError, DataError, HierarchyError, Result, SnapshotError};
 pub use labels::LabelTable;

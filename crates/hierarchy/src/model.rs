@@ -9,7 +9,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use som_core::{bmu_batch, Bmu, GrowingNetwork, Network, NetworkKind};
 
-use crate::config::{ArchitectureConfig, Input, Labelling, Pool};
+use crate::config::{ArchitectureConfig, Input, Labelling, Pool, SequenceVote};
 use crate::error::{DataError, HierarchyError, Result};
 use crate::labels::LabelTable;
 use crate::normalize::Scaler;
@@ -193,7 +193,8 @@ pub struct SequencePrediction {
     pub frames: Vec<FramePrediction>,
     /// The decisions (one per `decision_interval` ready frames).
     pub decisions: Vec<Decision>,
-    /// The sequence's label: the majority of the decisions (ties to the lowest id).
+    /// The sequence's label: the majority of the decisions (ties to the lowest id), or the argmax of the
+    /// summed label histograms ([`crate::SequenceVote`]).
     pub label: Option<u32>,
     /// Per layer (training order), the BMU of each frame from the layer's start on.
     pub layers: Vec<Vec<Bmu>>,
@@ -404,13 +405,14 @@ impl Hierarchy {
                 .map(Vec::as_slice),
         );
         let mut motion_rows = Vec::new();
+        let lag = config.motion_lag.max(1);
         for s in sequences {
             for t in 1..s.poses.nrows() {
                 let d: Vec<f64> = s
                     .poses
                     .row(t)
                     .iter()
-                    .zip(s.poses.row(t - 1).iter())
+                    .zip(s.poses.row(t.saturating_sub(lag)).iter())
                     .map(|(a, b)| a - b)
                     .collect();
                 motion_rows.push(d);
@@ -599,6 +601,7 @@ impl Hierarchy {
         let d = self.pose_dim;
         let mut pose = Array2::zeros((frames, d));
         let mut motion = Array2::zeros((frames, d));
+        let lag = self.config.motion_lag.max(1);
         let mut raw = vec![0.0; d];
         let mut prev = vec![0.0; d];
         for t in 0..frames {
@@ -608,13 +611,15 @@ impl Hierarchy {
             self.pose_scaler
                 .apply(&raw, pose.row_mut(t).into_slice().expect("standard layout"));
             if t > 0 {
+                prev.iter_mut()
+                    .zip(poses.row(t.saturating_sub(lag)).iter())
+                    .for_each(|(r, v)| *r = *v);
                 self.motion_scaler.apply_difference(
                     &raw,
                     &prev,
                     motion.row_mut(t).into_slice().expect("standard layout"),
                 );
             }
-            std::mem::swap(&mut raw, &mut prev);
         }
         Trace {
             pose,
@@ -729,7 +734,28 @@ impl Hierarchy {
             };
             frames.push(fp);
         }
-        let label = majority(decisions.iter().map(|d| d.label), self.labels.classes());
+        let label = match self.config.sequence_vote {
+            SequenceVote::Majority => {
+                majority(decisions.iter().map(|d| d.label), self.labels.classes())
+            }
+            SequenceVote::Histograms => {
+                let mut sum = vec![0.0; self.labels.classes()];
+                for b in top_bmus {
+                    let h = self.labels.histogram(b.node);
+                    let total: f64 = h.iter().sum();
+                    if total > 0.0 {
+                        sum.iter_mut().zip(h).for_each(|(s, &v)| *s += v / total);
+                    }
+                }
+                let mut best: Option<(usize, f64)> = None;
+                for (l, &v) in sum.iter().enumerate() {
+                    if v > 0.0 && best.is_none_or(|(_, b)| v > b) {
+                        best = Some((l, v));
+                    }
+                }
+                best.map(|(l, _)| l as u32)
+            }
+        };
         Ok(SequencePrediction {
             frames,
             decisions,

@@ -62,6 +62,24 @@ impl Scaler {
                     }
                 }
             }
+            Normalization::RobustMinMax => {
+                let mut cols: Vec<Vec<f64>> = vec![Vec::new(); dim];
+                for r in rows {
+                    for (i, &v) in r.iter().enumerate() {
+                        cols[i].push(v);
+                    }
+                }
+                for (i, c) in cols.iter_mut().enumerate() {
+                    if c.is_empty() {
+                        continue;
+                    }
+                    c.sort_by(f64::total_cmp);
+                    let at = |q: f64| c[((c.len() - 1) as f64 * q).round() as usize];
+                    let (lo, hi) = (at(0.01), at(0.99));
+                    s.offset[i] = lo;
+                    s.factor[i] = if hi - lo > MIN_SCALE { 1.0 / (hi - lo) } else { 1.0 };
+                }
+            }
             Normalization::ZScore => {
                 let mut n = 0usize;
                 let mut sum = vec![0.0; dim];
@@ -157,5 +175,20 @@ mod tests {
         assert!((out[0] - 1.0).abs() < 1e-12);
         s.apply_difference(&[4.0], &[2.0], &mut out);
         assert!((out[0] - 0.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn robust_min_max_ignores_the_outlying_percent() {
+        // 0..=99 and one glitch at 10,000: p1 = 1, p99 = 99 (nearest rank), the glitch does not stretch the
+        // scale.
+        let mut rows: Vec<Vec<f64>> = (0..100).map(|v| vec![v as f64]).collect();
+        rows.push(vec![10_000.0]);
+        let s = Scaler::fit(
+            Normalization::RobustMinMax,
+            1,
+            rows.iter().map(|r| r.as_slice()),
+        );
+        assert_eq!(s.offset, vec![1.0]);
+        assert!((s.factor[0] - 1.0 / 98.0).abs() < 1e-12);
     }
 }

@@ -48,7 +48,9 @@ pub struct FrameOutput<'a> {
 pub struct Stream<'m> {
     model: &'m Hierarchy,
     frame: usize,
-    raw_previous: Vec<f64>,
+    /// The last `motion_lag` raw poses: frame f in slot `f mod motion_lag`.
+    raw_ring: Vec<f64>,
+    lag: usize,
     pose_ring: Vec<f64>,
     pose_capacity: usize,
     motion_ring: Vec<f64>,
@@ -82,7 +84,8 @@ impl<'m> Stream<'m> {
         Stream {
             model,
             frame: 0,
-            raw_previous: vec![0.0; d],
+            raw_ring: vec![0.0; model.config.motion_lag.max(1) * d],
+            lag: model.config.motion_lag.max(1),
             pose_ring: vec![0.0; pose_capacity * d],
             pose_capacity,
             motion_ring: vec![0.0; motion_capacity * d],
@@ -117,7 +120,7 @@ impl<'m> Stream<'m> {
     /// Total capacity of the stream's buffers, in elements; constant over the stream's life (pushing
     /// never grows a buffer).
     pub fn footprint(&self) -> usize {
-        self.raw_previous.capacity()
+        self.raw_ring.capacity()
             + self.pose_ring.capacity()
             + self.motion_ring.capacity()
             + self.node_rings.iter().map(Vec::capacity).sum::<usize>()
@@ -153,15 +156,19 @@ impl<'m> Stream<'m> {
         model
             .pose_scaler
             .apply(pose, &mut self.pose_ring[slot..slot + d]);
+        // The frame `max(t - lag, 0)`: while t < lag, frame 0 still sits in slot 0; after that, frame
+        // t - lag sits in the slot frame t is about to take.
+        let raw_slot = if t >= self.lag { (t % self.lag) * d } else { 0 };
         if t > 0 {
             let slot = (t % self.motion_capacity) * d;
             model.motion_scaler.apply_difference(
                 pose,
-                &self.raw_previous,
+                &self.raw_ring[raw_slot..raw_slot + d],
                 &mut self.motion_ring[slot..slot + d],
             );
         }
-        self.raw_previous.copy_from_slice(pose);
+        let own = (t % self.lag) * d;
+        self.raw_ring[own..own + d].copy_from_slice(pose);
 
         let layers = &model.layers;
         for (i, layer) in layers.iter().enumerate() {

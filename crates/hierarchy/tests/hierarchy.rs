@@ -132,9 +132,18 @@ fn gng_layers_train_and_answer() {
 
 #[test]
 fn streaming_equals_batch_and_save_load_keeps_predictions() {
+    let mut lagged = small(ArchitectureConfig::architecture_a());
+    lagged.motion_lag = 4;
+    lagged.normalization = hierarchy::Normalization::RobustMinMax;
+    lagged.sequence_vote = hierarchy::SequenceVote::Histograms;
+    assert_eq!(
+        ArchitectureConfig::from_toml_str(&lagged.to_toml_string()).unwrap(),
+        lagged
+    );
     for config in [
         small(ArchitectureConfig::architecture_a()),
         small(ArchitectureConfig::architecture_b()),
+        lagged,
     ] {
         let (model, test) = train_split(&config);
         let back = Hierarchy::from_bytes(&model.to_bytes().unwrap()).unwrap();
