@@ -16,6 +16,7 @@ pub mod continual;
 pub mod deep;
 pub mod iris;
 pub mod recognition;
+pub mod recognition_probes;
 
 /// Where a protocol runs: data, output, size, seed.
 #[derive(Debug, Clone)]

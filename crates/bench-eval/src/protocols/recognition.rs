@@ -312,16 +312,13 @@ pub fn torso_scaled(poses: &Array2<f64>) -> Array2<f64> {
     out
 }
 
-/// [`evaluate`] with the candidate's pose scaling and training augmentation.
-pub fn evaluate_candidate(
+/// The training and test sequences a candidate sees: poses divided by the torso length when it asks
+/// ([`Candidate::torso`]), and mirrored training copies added when it asks ([`Candidate::mirror`]).
+pub fn candidate_sets(
     candidate: &Candidate,
-    classes: &[String],
     train: &[&Prepared],
     test: &[&Prepared],
-) -> Result<Evaluation> {
-    if !candidate.mirror && !candidate.torso {
-        return evaluate(&candidate.config, classes, train, test);
-    }
+) -> (Vec<Prepared>, Vec<Prepared>) {
     let scale = |s: &Prepared| Prepared {
         id: s.id.clone(),
         subject: s.subject,
@@ -346,6 +343,20 @@ pub fn evaluate_candidate(
         tr.extend(copies);
     }
     let te: Vec<Prepared> = test.iter().map(|s| scale(s)).collect();
+    (tr, te)
+}
+
+/// [`evaluate`] with the candidate's pose scaling and training augmentation.
+pub fn evaluate_candidate(
+    candidate: &Candidate,
+    classes: &[String],
+    train: &[&Prepared],
+    test: &[&Prepared],
+) -> Result<Evaluation> {
+    if !candidate.mirror && !candidate.torso {
+        return evaluate(&candidate.config, classes, train, test);
+    }
+    let (tr, te) = candidate_sets(candidate, train, test);
     evaluate(
         &candidate.config,
         classes,
@@ -399,7 +410,7 @@ pub fn evaluate(
 
 /// Runs `f` over `jobs` on up to `SOM_RECOG_THREADS` threads (default: the available parallelism, at most
 /// 2); results in job order. Training is deterministic, so the thread count changes only the wall time.
-fn parallel_map<J: Sync, T: Send>(
+pub(crate) fn parallel_map<J: Sync, T: Send>(
     jobs: &[J],
     f: &(dyn Fn(&J) -> Result<T> + Sync),
 ) -> Result<Vec<T>> {
@@ -434,7 +445,7 @@ fn parallel_map<J: Sync, T: Send>(
         .collect()
 }
 
-fn subjects(seqs: &[&Prepared]) -> Vec<u32> {
+pub(crate) fn subjects(seqs: &[&Prepared]) -> Vec<u32> {
     let mut s: Vec<u32> = seqs.iter().map(|p| p.subject).collect();
     s.sort();
     s.dedup();
@@ -558,7 +569,8 @@ fn with_subsample(config: &ArchitectureConfig, first: usize, rest: usize) -> Arc
 /// - `preset`: no change; `dX`: every GWR distance threshold (-ln a_T) times X;
 /// - `at:LAYER=A`: that layer's a_T; `ep12=E`: epochs of layers 1-2; `epsts=E`: epochs of the top layer;
 /// - `sts1`/`sts3`: the top layer's window q; `zscore`/`minmax`: normalisation; `online`/`frozen`:
-///   labelling; `lrX`/`nlrX`: GWR BMU / neighbour learning rate; `hX`: GWR firing threshold h_T;
+///   labelling; `hist`: sequences labelled by summed label histograms; `robust`: 1st-99th percentile
+///   min-max; `lagX`: motion over X frames; `lrX`/`nlrX`: GWR BMU / neighbour learning rate; `hX`: GWR firing threshold h_T;
 ///   `capX`: node caps times X; `gng`: GNG layers (one insertion every 100 inputs); `subA/B`: layer-1 /
 ///   higher-layer subsampling; `mirror`: no change to the architecture, the protocol adds mirrored
 ///   training copies ([`Candidate::mirror`]); `torso`: likewise, poses divided by the torso length
@@ -583,6 +595,9 @@ pub fn variant(base: &ArchitectureConfig, spec: &str) -> Result<ArchitectureConf
             "online" => c.labelling = hierarchy::config::Labelling::Online,
             "frozen" => c.labelling = hierarchy::config::Labelling::Frozen,
             "gng" => c = c.with_gng_layers(100),
+            "hist" => c.sequence_vote = hierarchy::SequenceVote::Histograms,
+            "robust" => c.normalization = hierarchy::config::Normalization::RobustMinMax,
+            _ if t.starts_with("lag") => c.motion_lag = num(t, "lag")? as usize,
             "sts1" | "sts3" => c.layers[top].window = if t == "sts1" { 1 } else { 3 },
             _ if t.starts_with("at:") => {
                 let (layer, v) = t[3..]
@@ -943,13 +958,23 @@ fn new_person(
             .iter()
             .filter(|s| s.subject != test_subject)
             .collect();
-        let (chosen, scores) = select(ctx, &grid, &data.classes, &train)?;
+        let (chosen, scores) = if grid.len() > 1 || std::env::var_os("SOM_RECOG_PROBES").is_none() {
+            select(ctx, &grid, &data.classes, &train)?
+        } else {
+            (0, vec![])
+        };
         let persons = subjects(&train);
         let scores: Vec<Option<Validation>> = scores.into_iter().map(Some).collect();
-        let text = format!(
-            "# {title} (validation only)\n\n{}",
-            grid_section(&grid, chosen, &scores, &persons)
-        );
+        let mut text = format!("# {title} (validation only)\n\n");
+        if !scores.is_empty() {
+            text.push_str(&grid_section(&grid, chosen, &scores, &persons));
+        }
+        if std::env::var_os("SOM_RECOG_PROBES").is_some() {
+            let started = Instant::now();
+            let (md, _) = super::recognition_probes::probes(&grid[chosen], &data.classes, &train)?;
+            text.push_str(&md);
+            ctx.say(format!("probes took {:.0} s", started.elapsed().as_secs_f64()));
+        }
         let md = write(ctx, &format!("{id}.validation.md"), &text)?;
         return Ok(Outcome {
             rows: vec![],
@@ -1014,10 +1039,40 @@ fn new_person(
             pct(sm.accuracy),
         ],
     ];
+    let mut rows = rows;
+    let split_train: Vec<&Prepared> = data
+        .sequences
+        .iter()
+        .filter(|s| s.subject != test_subject)
+        .collect();
+    let split_test: Vec<&Prepared> = data
+        .sequences
+        .iter()
+        .filter(|s| s.subject == test_subject)
+        .collect();
+    let baseline_started = Instant::now();
+    let (baselines, baseline_note, baseline_json) =
+        super::recognition_probes::baseline_rows(&data.classes, &split_train, &split_test)?;
+    let baseline_seconds = baseline_started.elapsed().as_secs_f64();
+    for b in &baselines {
+        // (name, P, R, F, sequence accuracy): the accuracy column here is per frame for our rows.
+        rows.push(vec![
+            b[0].clone(),
+            b[1].clone(),
+            b[2].clone(),
+            b[3].clone(),
+            format!("per sequence {}", b[4]),
+        ]);
+    }
     text.push_str(&markdown_table(
         &["", "precision", "recall", "F", "accuracy"],
         &rows,
     ));
+    let _ = writeln!(
+        text,
+        "\nThe baselines use the same 39 values (no torso scaling, no mirrored copies) and the same split; \
+         the k-NN trains on every training frame. {baseline_note} Baselines took {baseline_seconds:.0} s."
+    );
     let _ = writeln!(
         text,
         "\nMean per-class F1 (per decision): {}. Training on {} frames took {:.1} s (release build, \
@@ -1109,6 +1164,18 @@ fn new_person(
             "folds": l.folds.iter().map(|(s, f, w, a)| json!({"test_person": s, "f_score": f,
                 "f_score_window": w, "sequence_accuracy": a})).collect::<Vec<_>>()});
     }
+    let mut probe_json = serde_json::Value::Null;
+    if !ctx.quick {
+        let probe_started = Instant::now();
+        let (md, j) =
+            super::recognition_probes::probes(&grid[r.chosen], &data.classes, &split_train)?;
+        let _ = writeln!(
+            text,
+            "{md}\nThe probes took {:.0} s.\n",
+            probe_started.elapsed().as_secs_f64()
+        );
+        probe_json = j;
+    }
     let md = write(ctx, &format!("{id}.md"), &text)?;
     Ok(Outcome {
         rows: rows_out,
@@ -1130,6 +1197,8 @@ fn new_person(
             "train_frames": r.test.train_frames,
             "total_seconds": total_seconds,
             "leave_one_person_out": lopo_json,
+            "baselines": baseline_json,
+            "probes": probe_json,
         }),
     })
 }
@@ -1307,9 +1376,17 @@ fn cross_subject(
             "per_sequence": metrics_json(&sm), "config_toml": config.to_toml_string()}),
         );
     }
+    let (baselines, note, baseline_json) =
+        super::recognition_probes::baseline_rows(&data.classes, &train, &test)?;
+    for b in baselines {
+        let mut row = b;
+        row.push(String::new());
+        table.push(row);
+    }
     text.push_str(
         "Preset parameters (no tuning), training on every 2nd frame at layer 1. The chapter reports no \
-         number on this data.\n\n",
+         number on this data. The baselines (same features, same split) are described in \
+         `recognition_probes.rs`.\n\n",
     );
     text.push_str(&markdown_table(
         &[
@@ -1322,6 +1399,8 @@ fn cross_subject(
         ],
         &table,
     ));
+    let _ = writeln!(text, "\n{note}");
+    metrics.push(json!({"baselines": baseline_json}));
     let md = write(ctx, &format!("{id}.md"), &text)?;
     Ok(Outcome {
         rows,
