@@ -19,6 +19,7 @@
 //! epochs = 1                   # training epochs of this layer, default 1
 //! subsample = 1                # train on every n-th input row, default 1 (gamma-gwr: must be 1)
 //! shuffle = true               # shuffle the training rows (default true; gamma-gwr: must be false)
+//! input_weights = [1.0, 0.5]   # one factor per input, multiplied into its vectors (default all 1)
 //! network = "gwr"              # gwr (default) | gamma-gwr | gng
 //! max_nodes = 500              # required: the node cap
 //! activity_threshold = 0.9     # any other parameter of the network, named as in som-core (snake_case)
@@ -155,6 +156,11 @@ pub struct LayerConfig {
     pub subsample: usize,
     /// Shuffle the training rows (seeded). Default true for networks without context.
     pub shuffle: bool,
+    /// One factor per input, multiplied into that input's vectors before the network sees them (a
+    /// weighted concatenation; empty: all 1). Not in the chapter: lets the integration layer weigh a
+    /// noisy stream less.
+    #[serde(default)]
+    pub input_weights: Vec<f64>,
     /// The network and its parameters.
     pub network: NetworkParams,
 }
@@ -171,6 +177,7 @@ impl LayerConfig {
             epochs: 1,
             subsample: 1,
             shuffle: !context,
+            input_weights: Vec::new(),
             network,
         }
     }
@@ -242,7 +249,8 @@ const TOP_KEYS: [&str; 9] = [
     "motion_lag",
     "layers",
 ];
-const LAYER_KEYS: [&str; 8] = [
+const LAYER_KEYS: [&str; 9] = [
+    "input_weights",
     "input",
     "inputs",
     "window",
@@ -447,6 +455,28 @@ fn parse_layer(name: &str, t: &Table) -> Result<LayerConfig, ConfigError> {
         epochs: get_usize(t, &table, "epochs", 1)?,
         subsample: get_usize(t, &table, "subsample", 1)?,
         shuffle,
+        input_weights: match t.get("input_weights") {
+            None => Vec::new(),
+            Some(Value::Array(a)) => a
+                .iter()
+                .map(|v| match v {
+                    Value::Float(f) => Ok(*f),
+                    Value::Integer(i) => Ok(*i as f64),
+                    other => Err(bad(
+                        &table,
+                        "input_weights",
+                        format!("expected numbers, got {other}"),
+                    )),
+                })
+                .collect::<Result<_, _>>()?,
+            Some(v) => {
+                return Err(bad(
+                    &table,
+                    "input_weights",
+                    format!("expected a list of numbers, got {v}"),
+                ))
+            }
+        },
         network,
     })
 }
@@ -554,6 +584,12 @@ impl ArchitectureConfig {
             t.insert("epochs".into(), Value::Integer(l.epochs as i64));
             t.insert("subsample".into(), Value::Integer(l.subsample as i64));
             t.insert("shuffle".into(), Value::Boolean(l.shuffle));
+            if !l.input_weights.is_empty() {
+                t.insert(
+                    "input_weights".into(),
+                    Value::Array(l.input_weights.iter().map(|&w| Value::Float(w)).collect()),
+                );
+            }
             t.insert(
                 "network".into(),
                 Value::String(l.network.kind().name().into()),
@@ -607,6 +643,16 @@ impl ArchitectureConfig {
                         });
                     }
                 }
+            }
+            if !l.input_weights.is_empty()
+                && (l.input_weights.len() != l.inputs.len()
+                    || l.input_weights.iter().any(|w| !w.is_finite() || *w <= 0.0))
+            {
+                return Err(ConfigError::InputWeights {
+                    layer: l.name.clone(),
+                    inputs: l.inputs.len(),
+                    weights: l.input_weights.clone(),
+                });
             }
             if l.window < 1 {
                 return Err(ConfigError::Window {

@@ -114,6 +114,16 @@ pub enum ConfigError {
     /// The pose and motion streams must meet only at the top.
     #[error("layer '{0}' is not the top but sees both the pose and the motion stream; the streams meet only at the top")]
     StreamsMeetEarly(String),
+    /// input_weights: one positive finite factor per input.
+    #[error("layer '{layer}': input_weights must be one positive number per input ({inputs}), got {weights:?}")]
+    InputWeights {
+        /// The layer.
+        layer: String,
+        /// Its number of inputs.
+        inputs: usize,
+        /// The weights given.
+        weights: Vec<f64>,
+    },
     /// motion_lag must be in 1..=64.
     #[error("motion_lag must be in 1..=64, got {0}")]
     MotionLag(usize),

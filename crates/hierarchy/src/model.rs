@@ -29,6 +29,8 @@ pub(crate) enum Source {
 pub struct Layer {
     pub(crate) name: String,
     pub(crate) sources: Vec<Source>,
+    /// One factor per source (all 1 when the config gives none).
+    pub(crate) weights: Vec<f64>,
     pub(crate) window: usize,
     pub(crate) pool: Pool,
     pub(crate) network: Network,
@@ -241,9 +243,14 @@ where
             let mut off = 0;
             for k in 0..q {
                 let f = t + 1 + k - q;
-                for &s in &layer.sources {
+                for (&s, &w) in layer.sources.iter().zip(&layer.weights) {
                     let v = get(s, f);
-                    out[off..off + v.len()].copy_from_slice(v);
+                    let dst = &mut out[off..off + v.len()];
+                    if w == 1.0 {
+                        dst.copy_from_slice(v);
+                    } else {
+                        dst.iter_mut().zip(v).for_each(|(o, &x)| *o = w * x);
+                    }
                     off += v.len();
                 }
             }
@@ -255,9 +262,10 @@ where
             for k in 0..q {
                 let f = t + 1 + k - q;
                 let mut off = 0;
-                for &s in &layer.sources {
+                for (&s, &w) in layer.sources.iter().zip(&layer.weights) {
                     let v = get(s, f);
                     for (o, &x) in out[off..off + v.len()].iter_mut().zip(v) {
+                        let x = w * x;
                         if max {
                             *o = o.max(x);
                         } else {
@@ -471,6 +479,7 @@ impl Hierarchy {
             // A placeholder network to assemble with; replaced right after initialisation.
             let mut layer = Layer {
                 name: lc.name.clone(),
+                weights: layer_weights(lc),
                 sources,
                 window: lc.window,
                 pool: lc.pool,
@@ -803,6 +812,15 @@ impl Hierarchy {
     /// The frames a stream needs before its first label: the top layer's start.
     pub fn warm_up(&self) -> usize {
         self.top().start
+    }
+}
+
+/// The per-source factors of a layer (all 1 when the config gives none).
+pub(crate) fn layer_weights(lc: &crate::config::LayerConfig) -> Vec<f64> {
+    if lc.input_weights.is_empty() {
+        vec![1.0; lc.inputs.len()]
+    } else {
+        lc.input_weights.clone()
     }
 }
 

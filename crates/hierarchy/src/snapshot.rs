@@ -154,6 +154,7 @@ impl Hierarchy {
             }
             layers.push(Layer {
                 name: lf.name.clone(),
+                weights: crate::model::layer_weights(lc),
                 sources,
                 window: lc.window,
                 pool: lc.pool,

@@ -136,6 +136,7 @@ fn streaming_equals_batch_and_save_load_keeps_predictions() {
     lagged.motion_lag = 4;
     lagged.normalization = hierarchy::Normalization::RobustMinMax;
     lagged.sequence_vote = hierarchy::SequenceVote::Histograms;
+    lagged.layer_mut("sts").unwrap().input_weights = vec![1.0, 0.5];
     assert_eq!(
         ArchitectureConfig::from_toml_str(&lagged.to_toml_string()).unwrap(),
         lagged
@@ -210,6 +211,19 @@ fn each_config_rule_has_its_error() {
         ConfigError::UnknownKey { .. }
     ));
     assert!(matches!(parse("name = \"x\"\n"), ConfigError::NoLayers));
+    assert!(matches!(
+        parse(&format!("motion_lag = 0\n{}", layer(""))),
+        ConfigError::MotionLag(0)
+    ));
+    assert!(matches!(
+        parse(&layer("input_weights = [1.0, 2.0]")),
+        ConfigError::InputWeights { .. }
+    ));
+    assert!(matches!(
+        parse(&layer("input_weights = [0.0]")),
+        ConfigError::InputWeights { .. }
+    ));
+    assert!(ArchitectureConfig::from_toml_str(&layer("input_weights = [0.5]")).is_ok());
     assert!(
         matches!(parse(&layer("speed = 3")), ConfigError::UnknownKey { key, .. } if key == "speed")
     );

@@ -570,7 +570,8 @@ fn with_subsample(config: &ArchitectureConfig, first: usize, rest: usize) -> Arc
 /// - `at:LAYER=A`: that layer's a_T; `ep12=E`: epochs of layers 1-2; `epsts=E`: epochs of the top layer;
 /// - `sts1`/`sts3`: the top layer's window q; `zscore`/`minmax`: normalisation; `online`/`frozen`:
 ///   labelling; `hist`: sequences labelled by summed label histograms; `robust`: 1st-99th percentile
-///   min-max; `lagX`: motion over X frames; `lrX`/`nlrX`: GWR BMU / neighbour learning rate; `hX`: GWR firing threshold h_T;
+///   min-max; `lagX`: motion over X frames; `mw=X`: the top
+///   layer's weight on its motion inputs; `lrX`/`nlrX`: GWR BMU / neighbour learning rate; `hX`: GWR firing threshold h_T;
 ///   `capX`: node caps times X; `gng`: GNG layers (one insertion every 100 inputs); `subA/B`: layer-1 /
 ///   higher-layer subsampling; `mirror`: no change to the architecture, the protocol adds mirrored
 ///   training copies ([`Candidate::mirror`]); `torso`: likewise, poses divided by the torso length
@@ -598,6 +599,16 @@ pub fn variant(base: &ArchitectureConfig, spec: &str) -> Result<ArchitectureConf
             "hist" => c.sequence_vote = hierarchy::SequenceVote::Histograms,
             "robust" => c.normalization = hierarchy::config::Normalization::RobustMinMax,
             _ if t.starts_with("lag") => c.motion_lag = num(t, "lag")? as usize,
+            _ if t.starts_with("mw=") => {
+                // The top layer's factor on its motion-side inputs (inputs whose name has "motion").
+                let w = num(t, "mw=")?;
+                let l = &mut c.layers[top];
+                l.input_weights = l
+                    .inputs
+                    .iter()
+                    .map(|i| if i.contains("motion") { w } else { 1.0 })
+                    .collect();
+            }
             "sts1" | "sts3" => c.layers[top].window = if t == "sts1" { 1 } else { 3 },
             _ if t.starts_with("at:") => {
                 let (layer, v) = t[3..]
@@ -679,10 +690,18 @@ pub fn variant(base: &ArchitectureConfig, spec: &str) -> Result<ArchitectureConf
 /// for exploration).
 ///
 /// Exploration (all by leave-one-training-person-out, mean macro F per frame, seed 7; the history is in
-/// `docs/results/cad60-new-person.md`) found torso scaling, mirrored training copies, online labelling,
-/// higher node caps and lower distance thresholds (more nodes) to help together; the default grid keeps
-/// the preset and that combination so that the protocol runs in about three minutes.
-pub const DEFAULT_GRID: &[&str] = &["preset", "torso+online+mirror+cap2+d0.8"];
+/// `docs/results/cad60-new-person-exploration.md`) found torso scaling, mirrored training copies, online
+/// labelling, higher node caps and lower distance thresholds (more nodes) to help together (rounds 1-5);
+/// the per-layer probes then showed the motion stream carrying almost nothing (min-max scaling let
+/// tracking glitches set its range; one-frame differences are mostly jitter), so rounds 6-7 added
+/// percentile scaling (`robust`), motion over 5 frames (`lag5`), summed histograms for the sequence label
+/// (`hist`) and a lower STS weight on the motion inputs (`mw=0.5`). The default grid keeps the round-5
+/// choice and the two best of rounds 6-7, so the protocol chooses among them itself.
+pub const DEFAULT_GRID: &[&str] = &[
+    "torso+online+mirror+cap2+d0.8",
+    "torso+online+mirror+cap2+d0.8+robust+lag5+hist",
+    "torso+online+mirror+cap2+d0.8+robust+lag5+hist+mw=0.5",
+];
 
 /// The tuning grid for architecture A (or B): the preset (layer 1 trained on every 4th frame, higher
 /// layers on every 2nd) with each candidate's changes.
