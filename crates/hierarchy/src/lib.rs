@@ -5,9 +5,11 @@
 //!
 //! # How it works
 //! - **Input**: one raw pose vector per frame (e.g. the 39 hip-relative values of `features::encode`, or the
-//!   11 body-model values of `features::body_model`). The motion M_t = P_t - P_{t-1} is computed inside, so
-//!   training, batch inference and streams see the same numbers.
-//! - **Normalisation** ([`normalize`]): per-dimension min-max (default) or z-score scaling, fitted on the
+//!   11 body-model values of `features::body_model`). The motion M_t = P_t - P_{t-lag} (`motion_lag`, the
+//!   chapter's 1 by default) is computed inside, so training, batch inference and streams see the same
+//!   numbers.
+//! - **Normalisation** ([`normalize`]): per-dimension min-max (default), percentile (1st-99th) min-max or
+//!   z-score scaling, fitted on the
 //!   training data and stored in the model, separately for pose and motion. GWR activity thresholds are
 //!   distance thresholds in the input's units, so this is what makes a_T portable across data sets.
 //! - **Layers** ([`config`]): each layer holds any som-core network (`gwr`, `gamma-gwr`, `gng`) and reads

@@ -30,6 +30,11 @@
 //! - Training cost: layers see every `subsample`-th frame of their input (CAD-60 is 80,770 frames at
 //!   15 fps; consecutive frames are nearly identical, so this loses little and keeps training in minutes);
 //!   inference and label counting use every frame.
+//! - Baselines (issue 10): every recognition results file has, on the same 39 values and the same split,
+//!   a frame 5-NN with a per-sequence majority and a sequence-level logistic regression
+//!   ([`super::recognition_probes`], linfa-nn and linfa-logistic) beside the hierarchy's rows;
+//!   `cad60-new-person` also writes the per-layer probes (the same k-NN on each layer's representation,
+//!   leave-one-training-person-out; `SOM_RECOG_PROBES` runs them in a validation-only run).
 //! - Without the real dataset a protocol runs on `features::synth` sequences and says so in every row.
 
 use std::fmt::Write as _;
@@ -1252,6 +1257,7 @@ pub fn run_gwr_vs_gng(ctx: &Context) -> Result<Outcome> {
     let mut rows = Vec::new();
     let mut table = Vec::new();
     let mut json_rows = Vec::new();
+    let mut baseline_notes = Vec::new();
     let mut source = String::new();
     let mut real = false;
     for encoding in [Encoding::Joints, Encoding::BodyModel] {
@@ -1305,6 +1311,23 @@ pub fn run_gwr_vs_gng(ctx: &Context) -> Result<Outcome> {
                 "per_decision": metrics_json(&m), "sequence_accuracy": sm.accuracy}));
             f.push(m.accuracy);
         }
+        // The baselines on the same encoding and split (issue 10, section 2).
+        let (baselines, note, bj) =
+            super::recognition_probes::baseline_rows(&data.classes, &train, &test)?;
+        for b in baselines {
+            table.push(vec![
+                encoding.name().to_string(),
+                b[0].clone(),
+                b[1].clone(),
+                b[2].clone(),
+                b[3].clone(),
+                String::new(),
+                b[4].clone(),
+                String::new(),
+            ]);
+        }
+        baseline_notes.push(format!("{}: {note}", encoding.name()));
+        json_rows.push(json!({"encoding": encoding.name(), "baselines": bj}));
         rows.push(SummaryRow {
             protocol: id.into(),
             measure: format!("accuracy GWR / GNG, {}", encoding.name()),
@@ -1333,6 +1356,9 @@ pub fn run_gwr_vs_gng(ctx: &Context) -> Result<Outcome> {
         ],
         &table,
     ));
+    for n in &baseline_notes {
+        let _ = writeln!(text, "\n{n}");
+    }
     let md = write(ctx, &format!("{id}.md"), &text)?;
     Ok(Outcome {
         rows,
