@@ -9,7 +9,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use som_core::{bmu_batch, Bmu, GrowingNetwork, Network, NetworkKind};
 
-use crate::config::{ArchitectureConfig, Input, Labelling, Pool};
+use crate::config::{ArchitectureConfig, Input, Labelling, Pool, SequenceVote};
 use crate::error::{DataError, HierarchyError, Result};
 use crate::labels::LabelTable;
 use crate::normalize::Scaler;
@@ -29,6 +29,8 @@ pub(crate) enum Source {
 pub struct Layer {
     pub(crate) name: String,
     pub(crate) sources: Vec<Source>,
+    /// One factor per source (all 1 when the config gives none).
+    pub(crate) weights: Vec<f64>,
     pub(crate) window: usize,
     pub(crate) pool: Pool,
     pub(crate) network: Network,
@@ -193,7 +195,8 @@ pub struct SequencePrediction {
     pub frames: Vec<FramePrediction>,
     /// The decisions (one per `decision_interval` ready frames).
     pub decisions: Vec<Decision>,
-    /// The sequence's label: the majority of the decisions (ties to the lowest id).
+    /// The sequence's label: the majority of the decisions (ties to the lowest id), or the argmax of the
+    /// summed label histograms ([`crate::SequenceVote`]).
     pub label: Option<u32>,
     /// Per layer (training order), the BMU of each frame from the layer's start on.
     pub layers: Vec<Vec<Bmu>>,
@@ -240,9 +243,14 @@ where
             let mut off = 0;
             for k in 0..q {
                 let f = t + 1 + k - q;
-                for &s in &layer.sources {
+                for (&s, &w) in layer.sources.iter().zip(&layer.weights) {
                     let v = get(s, f);
-                    out[off..off + v.len()].copy_from_slice(v);
+                    let dst = &mut out[off..off + v.len()];
+                    if w == 1.0 {
+                        dst.copy_from_slice(v);
+                    } else {
+                        dst.iter_mut().zip(v).for_each(|(o, &x)| *o = w * x);
+                    }
                     off += v.len();
                 }
             }
@@ -254,9 +262,10 @@ where
             for k in 0..q {
                 let f = t + 1 + k - q;
                 let mut off = 0;
-                for &s in &layer.sources {
+                for (&s, &w) in layer.sources.iter().zip(&layer.weights) {
                     let v = get(s, f);
                     for (o, &x) in out[off..off + v.len()].iter_mut().zip(v) {
+                        let x = w * x;
                         if max {
                             *o = o.max(x);
                         } else {
@@ -404,13 +413,14 @@ impl Hierarchy {
                 .map(Vec::as_slice),
         );
         let mut motion_rows = Vec::new();
+        let lag = config.motion_lag.max(1);
         for s in sequences {
             for t in 1..s.poses.nrows() {
                 let d: Vec<f64> = s
                     .poses
                     .row(t)
                     .iter()
-                    .zip(s.poses.row(t - 1).iter())
+                    .zip(s.poses.row(t.saturating_sub(lag)).iter())
                     .map(|(a, b)| a - b)
                     .collect();
                 motion_rows.push(d);
@@ -469,6 +479,7 @@ impl Hierarchy {
             // A placeholder network to assemble with; replaced right after initialisation.
             let mut layer = Layer {
                 name: lc.name.clone(),
+                weights: layer_weights(lc),
                 sources,
                 window: lc.window,
                 pool: lc.pool,
@@ -599,6 +610,7 @@ impl Hierarchy {
         let d = self.pose_dim;
         let mut pose = Array2::zeros((frames, d));
         let mut motion = Array2::zeros((frames, d));
+        let lag = self.config.motion_lag.max(1);
         let mut raw = vec![0.0; d];
         let mut prev = vec![0.0; d];
         for t in 0..frames {
@@ -608,13 +620,15 @@ impl Hierarchy {
             self.pose_scaler
                 .apply(&raw, pose.row_mut(t).into_slice().expect("standard layout"));
             if t > 0 {
+                prev.iter_mut()
+                    .zip(poses.row(t.saturating_sub(lag)).iter())
+                    .for_each(|(r, v)| *r = *v);
                 self.motion_scaler.apply_difference(
                     &raw,
                     &prev,
                     motion.row_mut(t).into_slice().expect("standard layout"),
                 );
             }
-            std::mem::swap(&mut raw, &mut prev);
         }
         Trace {
             pose,
@@ -729,7 +743,28 @@ impl Hierarchy {
             };
             frames.push(fp);
         }
-        let label = majority(decisions.iter().map(|d| d.label), self.labels.classes());
+        let label = match self.config.sequence_vote {
+            SequenceVote::Majority => {
+                majority(decisions.iter().map(|d| d.label), self.labels.classes())
+            }
+            SequenceVote::Histograms => {
+                let mut sum = vec![0.0; self.labels.classes()];
+                for b in top_bmus {
+                    let h = self.labels.histogram(b.node);
+                    let total: f64 = h.iter().sum();
+                    if total > 0.0 {
+                        sum.iter_mut().zip(h).for_each(|(s, &v)| *s += v / total);
+                    }
+                }
+                let mut best: Option<(usize, f64)> = None;
+                for (l, &v) in sum.iter().enumerate() {
+                    if v > 0.0 && best.is_none_or(|(_, b)| v > b) {
+                        best = Some((l, v));
+                    }
+                }
+                best.map(|(l, _)| l as u32)
+            }
+        };
         Ok(SequencePrediction {
             frames,
             decisions,
@@ -777,6 +812,15 @@ impl Hierarchy {
     /// The frames a stream needs before its first label: the top layer's start.
     pub fn warm_up(&self) -> usize {
         self.top().start
+    }
+}
+
+/// The per-source factors of a layer (all 1 when the config gives none).
+pub(crate) fn layer_weights(lc: &crate::config::LayerConfig) -> Vec<f64> {
+    if lc.input_weights.is_empty() {
+        vec![1.0; lc.inputs.len()]
+    } else {
+        lc.input_weights.clone()
     }
 }
 

@@ -132,9 +132,19 @@ fn gng_layers_train_and_answer() {
 
 #[test]
 fn streaming_equals_batch_and_save_load_keeps_predictions() {
+    let mut lagged = small(ArchitectureConfig::architecture_a());
+    lagged.motion_lag = 4;
+    lagged.normalization = hierarchy::Normalization::RobustMinMax;
+    lagged.sequence_vote = hierarchy::SequenceVote::Histograms;
+    lagged.layer_mut("sts").unwrap().input_weights = vec![1.0, 0.5];
+    assert_eq!(
+        ArchitectureConfig::from_toml_str(&lagged.to_toml_string()).unwrap(),
+        lagged
+    );
     for config in [
         small(ArchitectureConfig::architecture_a()),
         small(ArchitectureConfig::architecture_b()),
+        lagged,
     ] {
         let (model, test) = train_split(&config);
         let back = Hierarchy::from_bytes(&model.to_bytes().unwrap()).unwrap();
@@ -201,6 +211,19 @@ fn each_config_rule_has_its_error() {
         ConfigError::UnknownKey { .. }
     ));
     assert!(matches!(parse("name = \"x\"\n"), ConfigError::NoLayers));
+    assert!(matches!(
+        parse(&format!("motion_lag = 0\n{}", layer(""))),
+        ConfigError::MotionLag(0)
+    ));
+    assert!(matches!(
+        parse(&layer("input_weights = [1.0, 2.0]")),
+        ConfigError::InputWeights { .. }
+    ));
+    assert!(matches!(
+        parse(&layer("input_weights = [0.0]")),
+        ConfigError::InputWeights { .. }
+    ));
+    assert!(ArchitectureConfig::from_toml_str(&layer("input_weights = [0.5]")).is_ok());
     assert!(
         matches!(parse(&layer("speed = 3")), ConfigError::UnknownKey { key, .. } if key == "speed")
     );
@@ -440,4 +463,34 @@ fn bad_data_and_bad_files_are_errors_not_panics() {
     ));
     std::fs::remove_dir_all(&dir).ok();
     assert_eq!(model.top().network().dim(), model.top().input_dim());
+}
+
+/// One trained model for the mutation test.
+fn trained() -> &'static Hierarchy {
+    static MODEL: std::sync::OnceLock<Hierarchy> = std::sync::OnceLock::new();
+    MODEL.get_or_init(|| train_split(&small(ArchitectureConfig::architecture_b())).0)
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 32, ..Default::default() })]
+
+    /// Any mutation of a model file (bytes flipped, cut, inserted) is refused, or loads the same model.
+    #[test]
+    fn a_mutated_model_file_is_refused_or_identical(
+        edits in proptest::collection::vec((0usize..1 << 20, 0u8..=255, 0u8..3), 1..4),
+    ) {
+        let bytes = trained().to_bytes().unwrap();
+        let mut damaged = bytes.clone();
+        for (at, value, kind) in edits {
+            let i = at % damaged.len();
+            match kind {
+                0 => damaged[i] ^= value.max(1),
+                1 => damaged.truncate(i.max(1)),
+                _ => damaged.insert(i, value),
+            }
+        }
+        if let Ok(loaded) = Hierarchy::from_bytes(&damaged) {
+            proptest::prop_assert_eq!(loaded.to_bytes().unwrap(), bytes);
+        }
+    }
 }
