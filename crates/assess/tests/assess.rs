@@ -358,3 +358,27 @@ fn trajectory_score_and_enrolment() {
     let mut plain = model().clone();
     assert!(plain.enrol("x", &enrol).is_err());
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 32, ..Default::default() })]
+
+    /// Any mutation of a model file (bytes flipped, cut, inserted) is refused, or loads the same model.
+    #[test]
+    fn a_mutated_model_file_is_refused_or_identical(
+        edits in proptest::collection::vec((0usize..1 << 20, 0u8..=255, 0u8..3), 1..4),
+    ) {
+        let bytes = model().to_bytes().unwrap();
+        let mut damaged = bytes.clone();
+        for (at, value, kind) in edits {
+            let i = at % damaged.len();
+            match kind {
+                0 => damaged[i] ^= value.max(1),
+                1 => damaged.truncate(i.max(1)),
+                _ => damaged.insert(i, value),
+            }
+        }
+        if let Ok(loaded) = AssessmentModel::from_bytes(&damaged) {
+            proptest::prop_assert_eq!(loaded.to_bytes().unwrap(), bytes);
+        }
+    }
+}

@@ -274,8 +274,11 @@ fn tnr_at_tpr(correct: &[f64], incorrect: &[f64], tpr: f64) -> f64 {
 }
 
 fn main() {
-    let root = std::env::var("SOM_DATASETS").expect("SOM_DATASETS");
-    let data = load_ui_prmd(&std::path::Path::new(&root).join("ui-prmd")).unwrap();
+    let Some(root) = datasets::dataset_root() else {
+        eprintln!("assess_explore needs the real UI-PRMD: set SOM_DATASETS to the datasets folder");
+        std::process::exit(1);
+    };
+    let data = load_ui_prmd(&datasets::DatasetId::UiPrmd.dir(&root)).unwrap();
     let seed: u64 = std::env::var("SEED")
         .ok()
         .and_then(|s| s.parse().ok())

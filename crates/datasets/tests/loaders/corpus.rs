@@ -51,6 +51,10 @@ fn load_error(format: &str, path: &Path, file: &str) -> Option<String> {
         "manifest" => manifest::parse(&bytes, file)
             .err()
             .and_then(|e| message(&e)),
+        "mat5" => mat5::parse(&bytes, file).err().and_then(|e| message(&e)),
+        "kth-sequences" => kth::parse_sequences(&bytes, file)
+            .err()
+            .and_then(|e| message(&e)),
         other => panic!("corpus format {other} has no loader in this test"),
     }
 }
