@@ -1464,12 +1464,20 @@ pub fn run_ui_prmd(ctx: &Context) -> Result<Outcome> {
 }
 
 fn skipped(ctx: &Context, id: &str, title: &str, folder: &str) -> Result<Outcome> {
-    let text = format!(
-        "# {title}\n\n- Command: `{}`\n\nSkipped: no `{folder}/` folder under SOM_DATASETS ({}).\n",
-        ctx.command(id),
+    // The root goes to the console only: a results file must not carry a path of one machine.
+    ctx.say(format!(
+        "{id}: no {folder}/ folder under {}",
         ctx.datasets
             .as_ref()
-            .map_or("not set".to_string(), |p| p.display().to_string())
+            .map_or("SOM_DATASETS (not set)".to_string(), |p| p
+                .display()
+                .to_string())
+    ));
+    let text =
+        format!(
+        "# {title}\n\n- Command: `{}`\n\nSkipped: no `{folder}/` folder under SOM_DATASETS{}.\n",
+        ctx.command(id),
+        if ctx.datasets.is_some() { "" } else { " (not set)" }
     );
     let md = write(ctx, &format!("{id}.md"), &text)?;
     Ok(Outcome {
