@@ -409,3 +409,40 @@ fn learning_the_sts_only_leaves_the_patch_layers_frozen() {
     assert_eq!(model.sts().unwrap().node_count(), sts_before + inserted);
     assert_eq!(model.sequences_learned(), 4);
 }
+
+/// One small trained deep model for the mutation test.
+fn trained() -> &'static DeepModel {
+    static MODEL: std::sync::OnceLock<DeepModel> = std::sync::OnceLock::new();
+    MODEL.get_or_init(|| {
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let train: Vec<(Array3<f64>, u32)> =
+            (0..6).map(|i| (clip(i % 3, &mut rng), i % 3)).collect();
+        let clips: Vec<Clip> = train
+            .iter()
+            .map(|(x, l)| Clip {
+                frames: x.view(),
+                label: Some(*l),
+            })
+            .collect();
+        DeepModel::fit(&small_config(), &clips, &mut |_| {})
+            .unwrap()
+            .0
+    })
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 32, ..Default::default() })]
+
+    /// Any mutation of a deep model file (bytes flipped, cut, inserted) is refused, or loads the same model.
+    #[test]
+    fn a_mutated_model_file_is_refused_or_identical(
+        edits in proptest::collection::vec((0usize..1 << 20, 0u8..=255, 0u8..3), 1..4),
+    ) {
+        let bytes = trained().to_bytes().unwrap();
+        let mut damaged = bytes.clone();
+        som_core::persist::mutate(&mut damaged, &edits);
+        if let Ok(loaded) = DeepModel::from_bytes(&damaged) {
+            proptest::prop_assert_eq!(loaded.to_bytes().unwrap(), bytes);
+        }
+    }
+}

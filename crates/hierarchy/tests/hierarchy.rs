@@ -481,14 +481,7 @@ proptest::proptest! {
     ) {
         let bytes = trained().to_bytes().unwrap();
         let mut damaged = bytes.clone();
-        for (at, value, kind) in edits {
-            let i = at % damaged.len();
-            match kind {
-                0 => damaged[i] ^= value.max(1),
-                1 => damaged.truncate(i.max(1)),
-                _ => damaged.insert(i, value),
-            }
-        }
+        som_core::persist::mutate(&mut damaged, &edits);
         if let Ok(loaded) = Hierarchy::from_bytes(&damaged) {
             proptest::prop_assert_eq!(loaded.to_bytes().unwrap(), bytes);
         }

@@ -170,6 +170,23 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     result
 }
 
+/// Damages `bytes` by `edits`, each `(position, value, kind)`: kind 0 flips the byte at `position` (modulo
+/// the length) with `value` (at least 1), kind 1 cuts the file there, kind 2 inserts `value` there. The
+/// model-file mutation tests of every crate use it, so that they damage files the same way.
+pub fn mutate(bytes: &mut Vec<u8>, edits: &[(usize, u8, u8)]) {
+    for &(at, value, kind) in edits {
+        if bytes.is_empty() {
+            return;
+        }
+        let i = at % bytes.len();
+        match kind {
+            0 => bytes[i] ^= value.max(1),
+            1 => bytes.truncate(i.max(1)),
+            _ => bytes.insert(i, value),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -414,14 +414,7 @@ proptest! {
         train(&mut net, &[SequenceRef::unlabelled(data.view())], &TrainOptions::epochs(3), &mut |_| {})
             .unwrap();
         let mut bytes = net.to_snapshot().unwrap();
-        for (at, value, kind) in edits {
-            let i = at % bytes.len();
-            match kind {
-                0 => bytes[i] ^= value.max(1),
-                1 => bytes.truncate(i.max(1)),
-                _ => bytes.insert(i, value),
-            }
-        }
+        som_core::persist::mutate(&mut bytes, &edits);
         if let Ok(loaded) = Network::from_snapshot(&bytes) {
             for x in data.rows() {
                 prop_assert_eq!(loaded.bmu(x).unwrap().node, net.bmu(x).unwrap().node);
