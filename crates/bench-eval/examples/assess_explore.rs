@@ -5,40 +5,14 @@
 //! Env: SCALING=torso, SEED (default 7).
 
 use assess::{auc, AssessParams, AssessmentModel};
-use bench_eval::protocols::assessment::{load_ui_prmd, protocol_params, Repetition};
+use bench_eval::protocols::assessment::{fold_split, load_ui_prmd, protocol_params, Repetition};
 use features::encode::PoseScaling;
 use som_core::GrowingNetwork;
 
+/// Dynamic time warping of two sequences of equal-length rows, through the library's one implementation.
 fn dtw(a: &[Vec<f64>], b: &[Vec<f64>]) -> f64 {
-    let (n, m) = (a.len(), b.len());
-    if n == 0 || m == 0 {
-        return 0.0;
-    }
-    let inf = f64::INFINITY;
-    let mut prev = vec![(inf, 0usize); m + 1];
-    let mut cur = vec![(inf, 0usize); m + 1];
-    prev[0] = (0.0, 0);
-    for i in 1..=n {
-        cur[0] = (inf, 0);
-        for j in 1..=m {
-            let d: f64 = a[i - 1]
-                .iter()
-                .zip(&b[j - 1])
-                .map(|(x, y)| (x - y) * (x - y))
-                .sum::<f64>()
-                .sqrt();
-            let mut best = prev[j - 1];
-            if prev[j].0 < best.0 {
-                best = prev[j];
-            }
-            if cur[j - 1].0 < best.0 {
-                best = cur[j - 1];
-            }
-            cur[j] = (best.0 + d, best.1 + 1);
-        }
-        std::mem::swap(&mut prev, &mut cur);
-    }
-    prev[m].0 / prev[m].1.max(1) as f64
+    let dim = a.first().or(b.first()).map_or(1, Vec::len);
+    assess::trajectory::dtw(&a.concat(), &b.concat(), dim)
 }
 
 /// A training repetition's learned trajectories (G^I, baseline) and its curves.
@@ -321,26 +295,7 @@ fn main() {
                 .collect();
             incorrect.sort_by_key(|r| r.repetition);
             for fold in 0..3 {
-                let train = correct
-                    .iter()
-                    .enumerate()
-                    .filter(|(i, _)| i % 3 != fold)
-                    .map(|(_, r)| *r)
-                    .collect();
-                let mut test: Vec<&Repetition> = correct
-                    .iter()
-                    .enumerate()
-                    .filter(|(i, _)| i % 3 == fold)
-                    .map(|(_, r)| *r)
-                    .collect();
-                test.extend(
-                    incorrect
-                        .iter()
-                        .enumerate()
-                        .filter(|(i, _)| i % 3 == fold)
-                        .map(|(_, r)| *r),
-                );
-                tasks.push((train, test));
+                tasks.push(fold_split(&correct, &incorrect, fold));
             }
         }
     }

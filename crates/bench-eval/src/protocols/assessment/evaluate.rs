@@ -170,25 +170,7 @@ pub fn single_subject(
             let correct = of(data, m, |r| r.subject == s && r.correct);
             let incorrect = of(data, m, |r| r.subject == s && !r.correct);
             for fold in 0..3 {
-                let train: Vec<&Repetition> = correct
-                    .iter()
-                    .enumerate()
-                    .filter(|(i, _)| i % 3 != fold)
-                    .map(|(_, r)| *r)
-                    .collect();
-                let mut test: Vec<&Repetition> = correct
-                    .iter()
-                    .enumerate()
-                    .filter(|(i, _)| i % 3 == fold)
-                    .map(|(_, r)| *r)
-                    .collect();
-                test.extend(
-                    incorrect
-                        .iter()
-                        .enumerate()
-                        .filter(|(i, _)| i % 3 == fold)
-                        .map(|(_, r)| *r),
-                );
+                let (train, test) = fold_split(&correct, &incorrect, fold);
                 if !train.is_empty() {
                     tasks.push(Task {
                         train,
@@ -301,4 +283,24 @@ pub(super) fn stats(tested: &[&Tested], baseline: bool, fixed_threshold: f64) ->
         Which::Omega
     };
     stats_of(tested, which, fixed_threshold)
+}
+
+/// The single-subject fold `fold` (0-2) of one person and movement: the correct repetitions whose index mod
+/// 3 is not `fold` train; those whose index is, and the same fold of the incorrect ones, test.
+pub fn fold_split<'a>(
+    correct: &[&'a Repetition],
+    incorrect: &[&'a Repetition],
+    fold: usize,
+) -> (Vec<&'a Repetition>, Vec<&'a Repetition>) {
+    let in_fold = |reps: &[&'a Repetition], keep: bool| -> Vec<&'a Repetition> {
+        reps.iter()
+            .enumerate()
+            .filter(|(i, _)| (i % 3 == fold) == keep)
+            .map(|(_, r)| *r)
+            .collect()
+    };
+    let train = in_fold(correct, false);
+    let mut test = in_fold(correct, true);
+    test.extend(in_fold(incorrect, true));
+    (train, test)
 }
