@@ -117,6 +117,9 @@ pub struct Progress {
     pub samples_per_epoch: usize,
     /// Current node count.
     pub nodes: usize,
+    /// `Some(n)` while the end-of-epoch frozen evaluation runs (`n` samples evaluated so far, called every
+    /// [`PROGRESS_EVERY`] of them, so a stop is honoured there too); `None` while training.
+    pub evaluated: Option<usize>,
 }
 
 /// The result of [`train`].
@@ -230,6 +233,7 @@ pub fn train_until<N: GrowingNetwork + ?Sized>(
                         samples: done,
                         samples_per_epoch: per_epoch,
                         nodes: net.node_count(),
+                        evaluated: None,
                     })
                     .is_break()
                 {
@@ -241,7 +245,23 @@ pub fn train_until<N: GrowingNetwork + ?Sized>(
         erem += end.edges;
         rem += end.nodes;
         let quantization_error = if options.evaluate {
-            frozen_error(net, sequences)?
+            let at = Progress {
+                epoch,
+                epochs: options.epochs,
+                samples: done,
+                samples_per_epoch: per_epoch,
+                nodes: net.node_count(),
+                evaluated: None,
+            };
+            match frozen_error_until(net, sequences, &mut |n| {
+                progress(Progress {
+                    evaluated: Some(n),
+                    ..at
+                })
+            })? {
+                Some(e) => e,
+                None => return Ok(report),
+            }
         } else {
             f64::NAN
         };
@@ -265,6 +285,7 @@ pub fn train_until<N: GrowingNetwork + ?Sized>(
             samples: done,
             samples_per_epoch: per_epoch,
             nodes: net.node_count(),
+            evaluated: None,
         })
         .is_break()
         {
@@ -282,18 +303,45 @@ pub fn frozen_error<N: GrowingNetwork + ?Sized>(
     net: &N,
     sequences: &[SequenceRef<'_>],
 ) -> Result<f64, DataError> {
+    frozen_error_until(net, sequences, &mut |_| ControlFlow::Continue(()))
+        .map(|e| e.expect("never stopped"))
+}
+
+/// [`frozen_error`] that calls `poll` with the samples evaluated so far every [`PROGRESS_EVERY`] samples
+/// and returns `Ok(None)` when it answers `Break` (the same sums, so the same value when it never does).
+fn frozen_error_until<N: GrowingNetwork + ?Sized>(
+    net: &N,
+    sequences: &[SequenceRef<'_>],
+    poll: &mut dyn FnMut(usize) -> ControlFlow<()>,
+) -> Result<Option<f64>, DataError> {
     let mut total = 0.0;
     let mut count = 0usize;
+    let mut row_buf = vec![0.0; net.dim()];
     for seq in sequences {
-        for b in net.bmu_sequence(seq.data)? {
-            total += b.quantization_error;
+        let mut state = net.new_state();
+        for (r, row) in seq.data.rows().into_iter().enumerate() {
+            let x = match row.as_slice() {
+                Some(s) => s,
+                None => {
+                    row_buf
+                        .iter_mut()
+                        .zip(row.iter())
+                        .for_each(|(d, s)| *d = *s);
+                    &row_buf
+                }
+            };
+            check_row(r, x, net.dim())?;
+            total += net.infer(&mut state, x)?.quantization_error;
             count += 1;
+            if count % PROGRESS_EVERY == 0 && poll(count).is_break() {
+                return Ok(None);
+            }
         }
     }
     if count == 0 {
         return Err(DataError::Empty);
     }
-    Ok(total / count as f64)
+    Ok(Some(total / count as f64))
 }
 
 /// Checks one row against a network's dimension (for callers that feed rows themselves).
@@ -331,17 +379,50 @@ mod tests {
         let mut calls = 0;
         let part = train_until(&mut stopped, &seq, &options, &mut |p| {
             calls += 1;
-            if p.epoch == 2 && p.samples >= 2048 {
+            if p.epoch == 2 && p.evaluated.is_none() && p.samples >= 2048 {
                 ControlFlow::Break(())
             } else {
                 ControlFlow::Continue(())
             }
         })
         .unwrap();
-        // Epoch 1 reports twice (1024, 2048) and once at its end; epoch 2 breaks at 2048.
-        assert_eq!(calls, 5);
+        // Epoch 1 reports twice (1024, 2048), twice in its evaluation and once at its end; epoch 2 breaks
+        // at 2048.
+        assert_eq!(calls, 7);
         assert_eq!(part.epochs, full.epochs[..1]);
         assert_eq!(part.samples, 3000);
         assert!(stopped.node_count() > 0);
+    }
+
+    #[test]
+    fn a_stop_during_the_frozen_evaluation_ends_training_there() {
+        let data = ndarray::Array2::from_shape_fn((3000, 2), |(r, c)| {
+            ((r * 7 + c * 3) % 101) as f64 / 100.0
+        });
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut net = NetworkParams::Gwr(GwrParams::new(50))
+            .build(data.view(), &mut rng)
+            .unwrap();
+        let seq = [SequenceRef::unlabelled(data.view())];
+        let mut seen = Vec::new();
+        let report = train_until(&mut net, &seq, &TrainOptions::epochs(3), &mut |p| {
+            seen.push(p.evaluated);
+            if p.evaluated == Some(1024) {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
+        })
+        .unwrap();
+        assert_eq!(seen, [None, None, Some(1024)]);
+        assert!(report.epochs.is_empty());
+        // Uninterrupted, the same evaluation gives the plain frozen error.
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut net = NetworkParams::Gwr(GwrParams::new(50))
+            .build(data.view(), &mut rng)
+            .unwrap();
+        let report = train(&mut net, &seq, &TrainOptions::epochs(1), &mut |_| {}).unwrap();
+        let again = frozen_error(&net, &seq).unwrap();
+        assert_eq!(report.epochs[0].quantization_error, again);
     }
 }
