@@ -232,8 +232,10 @@ impl Candidate {
 pub const READOUT_NEIGHBOURS: [usize; 4] = [1, 3, 5, 9];
 
 /// The frame windows w of the readout grid ([`hierarchy::ArchitectureConfig::frame_window`]): 1 frame,
-/// and about 1/3, 1 and 2 s at CAD-60's 15 fps.
-pub const FRAME_WINDOWS: [usize; 4] = [1, 5, 15, 31];
+/// and about 1/3, 1, 2, 4 and 8 s at CAD-60's 15 fps. A longer window steadies the label over a long
+/// activity and makes it slower to follow a change of activity (the new label wins after about w/2
+/// frames); the model selection weighs the two on the training persons.
+pub const FRAME_WINDOWS: [usize; 6] = [1, 5, 15, 31, 61, 121];
 
 /// The readouts scored for `config`: [`READOUT_NEIGHBOURS`] x [`FRAME_WINDOWS`] (quick: {1, 3} x {1, 5}),
 /// (1, 1) first, w varying fastest; k > 1 only over a top network without temporal context (the config's
