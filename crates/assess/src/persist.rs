@@ -89,6 +89,7 @@ impl AssessmentModel {
             thresholds: file.thresholds,
             trajectories: file.trajectories,
             enrolment: file.enrolment,
+            contexts: Default::default(),
         };
         validate(&model).map_err(AssessError::Invalid)?;
         Ok(model)

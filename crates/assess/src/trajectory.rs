@@ -23,7 +23,7 @@ pub struct Trajectory {
 }
 
 /// Rows of `b` computed side by side by [`dtw`]'s distance kernel.
-const LANES: usize = 8;
+pub(crate) const LANES: usize = 8;
 
 /// DTW distance (mean cost along the optimal warping path) between two sequences of `dim`-value rows given
 /// row-major. 0 when either is empty.
@@ -33,6 +33,17 @@ const LANES: usize = 8;
 /// `sqrt(sum_d (a_d - b_d)^2)` in order of `d`, so the result is bit-identical to the row-by-row loop on
 /// every instruction set (compiled for the widest vector unit found at run time, as `som-core`'s BMU scan).
 pub fn dtw(a: &[f64], b: &[f64], dim: usize) -> f64 {
+    dtw_within(a, b, dim, f64::INFINITY)
+}
+
+/// [`dtw`], or `f64::INFINITY` as soon as the distance is sure to be above `bound` (for the smallest
+/// distance to several trajectories: a trajectory that cannot beat the best so far is left early). After
+/// each row of `a` the smallest accumulated cost of that row is a lower bound on the final cost (every
+/// warping path crosses every row and no cost is negative), and no path has more than `n + m - 1` steps, so
+/// the final mean is at least that cost / (n + m - 1); when this exceeds `bound` the rest is skipped.
+/// Otherwise the value is exactly [`dtw`]'s, bit for bit, so the smallest of several distances is the same
+/// whichever are left early.
+pub fn dtw_within(a: &[f64], b: &[f64], dim: usize, bound: f64) -> f64 {
     if dim == 0 {
         return 0.0;
     }
@@ -44,14 +55,16 @@ pub fn dtw(a: &[f64], b: &[f64], dim: usize) -> f64 {
         a: &a[..n * dim],
         b: &b[..m * dim],
         dim,
+        bound,
     })
 }
 
-/// [`dtw`] run through pulp, so that its body is compiled with the detected target features.
+/// [`dtw_within`] run through pulp, so that its body is compiled with the detected target features.
 struct Dtw<'a> {
     a: &'a [f64],
     b: &'a [f64],
     dim: usize,
+    bound: f64,
 }
 
 impl pulp::WithSimd for Dtw<'_> {
@@ -59,7 +72,7 @@ impl pulp::WithSimd for Dtw<'_> {
 
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) -> f64 {
-        dtw_blocked(self.a, self.b, self.dim)
+        dtw_blocked(self.a, self.b, self.dim, self.bound)
     }
 }
 
@@ -67,7 +80,7 @@ impl pulp::WithSimd for Dtw<'_> {
 /// multiply and add (never fused).
 #[inline(always)]
 #[allow(clippy::needless_range_loop)]
-fn accumulate(acc: &mut [f64; LANES], x: f64, w: &[f64]) {
+pub(crate) fn accumulate(acc: &mut [f64; LANES], x: f64, w: &[f64]) {
     let w: &[f64; LANES] = w.try_into().expect("a lane group");
     for l in 0..LANES {
         let d = x - w[l];
@@ -76,8 +89,10 @@ fn accumulate(acc: &mut [f64; LANES], x: f64, w: &[f64]) {
 }
 
 #[inline(always)]
-fn dtw_blocked(a: &[f64], b: &[f64], dim: usize) -> f64 {
+fn dtw_blocked(a: &[f64], b: &[f64], dim: usize, bound: f64) -> f64 {
     let m = b.len() / dim;
+    // The most steps a warping path can take, as the divisor of the lower bound.
+    let most_steps = (a.len() / dim + m - 1) as f64;
     let blocks = m.div_ceil(LANES);
     // Value d of row j of b at (j / LANES) * dim * LANES + d * LANES + j % LANES (padding rows are zeros,
     // computed and ignored).
@@ -118,6 +133,12 @@ fn dtw_blocked(a: &[f64], b: &[f64], dim: usize) -> f64 {
             cur[j] = (best.0 + d, best.1 + 1);
         }
         std::mem::swap(&mut prev, &mut cur);
+        if bound < f64::INFINITY {
+            let least = prev[1..].iter().fold(f64::INFINITY, |l, c| l.min(c.0));
+            if least / most_steps > bound {
+                return f64::INFINITY;
+            }
+        }
     }
     prev[m].0 / f64::from(prev[m].1.max(1))
 }
@@ -246,6 +267,34 @@ mod tests {
             x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()),
             "{x} {y}"
         );
+    }
+
+    #[test]
+    fn a_bounded_distance_is_exact_or_provably_above_its_bound() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
+        let mut left_early = 0;
+        for (n, m, dim) in [(30, 45, 39), (50, 20, 3), (9, 9, 1), (64, 60, 39)] {
+            let a: Vec<f64> = (0..n * dim).map(|_| rng.random_range(-1.0..1.0)).collect();
+            for shift in [0.0, 0.3, 2.0] {
+                let b: Vec<f64> = (0..m * dim)
+                    .map(|_| rng.random_range(-1.0..1.0) + shift)
+                    .collect();
+                let exact = dtw(&a, &b, dim);
+                for bound in [0.0, exact * 0.5, exact, exact * 2.0, f64::INFINITY] {
+                    let v = dtw_within(&a, &b, dim, bound);
+                    if v.is_infinite() {
+                        left_early += 1;
+                        assert!(exact > bound, "{exact} left early under {bound}");
+                    } else {
+                        assert_eq!(v.to_bits(), exact.to_bits());
+                    }
+                }
+                // At its own value the distance is never left early.
+                assert_eq!(dtw_within(&a, &b, dim, exact).to_bits(), exact.to_bits());
+            }
+        }
+        assert!(left_early > 0, "the bound never cut");
     }
 
     #[test]

@@ -138,9 +138,9 @@ impl<'m> Assessor<'m> {
             motion_node: Some(bm),
         };
         if let (Some(prev_omega), Some(prev_omega_b)) = (&self.prev_omega, &self.prev_omega_b) {
-            let p = nearest_context(&model.integration, prev_omega, &[]);
+            let p = nearest_context(model, false, prev_omega, &[]);
             let pred = GrowingNetwork::weight(&model.integration, p);
-            let pb = nearest_context(&model.baseline, prev_omega_b, &[]);
+            let pb = nearest_context(model, true, prev_omega_b, &[]);
             let pred_b = GrowingNetwork::weight(&model.baseline, pb);
             let mut total = 0.0;
             let mut joints = Vec::with_capacity(JOINTS);

@@ -371,13 +371,21 @@ impl AssessmentModel {
         if self.trajectories.is_empty() {
             return None;
         }
+        // A trajectory that cannot beat the best so far is left early (`dtw_within`: the smallest is the
+        // same, bit for bit); those of a length near the repetition's are tried first, as the likely best.
+        let frames = observed.len() / POSE_DIM;
+        let mut order: Vec<&Trajectory> = self.trajectories.iter().collect();
+        order.sort_by_key(|t| t.frames.abs_diff(frames));
         let mut best = (f64::INFINITY, f64::INFINITY);
-        for t in &self.trajectories {
-            let d = dtw(observed, &t.pose, POSE_DIM);
-            let db = if t.enrolled {
-                d
+        for t in order {
+            let (d, db) = if t.enrolled {
+                let d = dtw_within(observed, &t.pose, POSE_DIM, best.0.max(best.1));
+                (d, d)
             } else {
-                dtw(observed, &t.baseline, POSE_DIM)
+                (
+                    dtw_within(observed, &t.pose, POSE_DIM, best.0),
+                    dtw_within(observed, &t.baseline, POSE_DIM, best.1),
+                )
             };
             best = (best.0.min(d), best.1.min(db));
         }
@@ -528,6 +536,7 @@ impl AssessmentModel {
             },
             trajectories,
             enrolment: None,
+            contexts: Default::default(),
         })
     }
 
@@ -600,7 +609,7 @@ impl AssessmentModel {
         let mut recent: Vec<usize> = Vec::with_capacity(tabu + 1);
         let mut query = omega.to_vec();
         for s in 0..steps {
-            let p = nearest_context(&self.integration, &query, &recent);
+            let p = nearest_context(self, false, &query, &recent);
             let w = GrowingNetwork::weight(&self.integration, p);
             out.row_mut(s).assign(&ndarray::ArrayView1::from(w));
             query.copy_from_slice(w);

@@ -42,7 +42,7 @@ use crate::detect::{mistake_frames, peak_windowed, percentile};
 use crate::error::{AssessError, Result};
 use crate::normalise::{Normaliser, StreamNormaliser};
 use crate::params::{AssessParams, Detection, FeedbackInput, RepetitionScore};
-use crate::trajectory::{dtw, Trajectory};
+use crate::trajectory::{dtw, dtw_within, Trajectory};
 
 /// The number of joints of the common body.
 pub const JOINTS: usize = 13;
@@ -204,6 +204,8 @@ pub struct AssessmentModel {
     pub(crate) thresholds: Thresholds,
     pub(crate) trajectories: Vec<Trajectory>,
     pub(crate) enrolment: Option<Enrolment>,
+    /// The networks' contexts laid out for the scan of Eq. 12, built on first use.
+    pub(crate) contexts: contexts::ContextIndex,
 }
 
 /// Whom a model was enrolled for ([`AssessmentModel::enrol`]).
@@ -322,26 +324,18 @@ fn train_sequences<N: GrowingNetwork>(
     Ok(net)
 }
 
-/// The node whose context c_{j,1} is nearest to `query`, skipping `exclude` (Eq. 12). Ties go to the lowest
-/// id. Falls back to the unrestricted nearest when every node is excluded.
-fn nearest_context(net: &GammaGwr, query: &[f64], exclude: &[usize]) -> usize {
-    let mut best = None;
-    let mut best_any = (0, f64::INFINITY);
-    for j in 0..GrowingNetwork::node_count(net) {
-        let c = net.context_vector(j, 1);
-        let d: f64 = c.iter().zip(query).map(|(a, b)| (a - b) * (a - b)).sum();
-        if d < best_any.1 {
-            best_any = (j, d);
-        }
-        if exclude.contains(&j) {
-            continue;
-        }
-        match best {
-            Some((_, bd)) if bd <= d => {}
-            _ => best = Some((j, d)),
-        }
-    }
-    best.map_or(best_any.0, |(j, _)| j)
+/// The node whose context c_{j,1} is nearest to `query` in G^I (or, with `baseline`, in the baseline
+/// network), skipping `exclude` (Eq. 12). Ties go to the lowest id. Falls back to the unrestricted nearest
+/// when every node is excluded. Several nodes at a time ([`contexts::ContextBlocks`]), the same node as the
+/// node-by-node loop.
+fn nearest_context(
+    model: &AssessmentModel,
+    baseline: bool,
+    query: &[f64],
+    exclude: &[usize],
+) -> usize {
+    let blocks = model.contexts.get(&model.integration, &model.baseline);
+    blocks[usize::from(baseline)].nearest(query, exclude)
 }
 
 /// Per-frame factors that turn encoded pose values into input units: 1 without scaling, the torso length
@@ -367,6 +361,7 @@ type Scored = (Vec<f64>, f64, f64);
 mod assessor;
 mod calibrate;
 mod checks;
+mod contexts;
 mod enrol;
 mod fit;
 
