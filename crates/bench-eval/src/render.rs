@@ -9,20 +9,10 @@
 //! skeleton file and `labels.csv`); the other loaders read their whole folder.
 //!
 //! # What is drawn
-//! - Skeletons in metres, orthographic, one scale for every frame drawn (fitted to all the frames drawn, so
-//!   that motion shows as motion; the panels of a strip are each centred horizontally on their pose), bones of the person's left side blue, right side orange, midline grey.
-//! - Front view = as seen from the sensor. Sensor data with the body in front of a sensor at the origin
-//!   (mean depth `z > 0`: CAD-60, MSR Action3D, UTKinect, Kinect v2) has the person facing `-z`; it is turned
-//!   180 degrees about the vertical axis (`x -> -x`, `z -> -z`) into the convention of
-//!   [`features::projection::View`] (person facing `+z`). UI-PRMD (waist at `z` about -2.4 m) and the
-//!   synthetic data already face `+z` and are drawn as they are.
-//! - Missing joints (confidence below 0.5; CAD-60 has about 9 %) are filled by the project's policy
-//!   ([`features::missing`], linear interpolation between the good frames around the gap, holding at the
-//!   ends) before drawing, and their dots are drawn light grey in the frames where they were filled. A joint
-//!   never seen in the whole sequence is put on its parent joint (its bone shrinks to a dot), so that it cannot
-//!   pull the picture towards the sensor's origin.
-//! - Image datasets (Weizmann masks, KTH frames) are drawn as their pixels (masks white on black), resized to
-//!   `--size` when it is given.
+//! Skeletons as [`features::draw`]'s sequence drawings show them ([`features::draw::prepare`]: metres, missing
+//! joints filled and drawn light grey, sensor-frame data turned to face the viewer in the front view; the
+//! synthetic data is drawn as it is); image datasets (Weizmann masks, KTH frames) as their pixels (masks
+//! white on black), resized to `--size` when it is given.
 //!
 //! Outputs: one frame as PNG, a strip of evenly spaced frames side by side as one PNG, or the sequence as an
 //! endlessly looping animated GIF of at most [`GIF_MAX_FRAMES`] frames (longer sequences are subsampled
@@ -31,36 +21,22 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{anyhow, bail, Context as _, Result};
-use features::draw::{encode_gif, encode_png, Canvas, PoseStyle};
-use features::missing::{fill_missing, MissingJointPolicy, MissingJoints, UnseenJoint};
-use features::projection::{BoundingBox, Projection, View};
-use features::synth::{generate_sequence, Action, Mistake, SynthConfig};
-use features::{Layout, SkeletonSequence};
-use image::{Rgb, RgbImage};
-use ndarray::{Array2, Axis};
+use features::draw::{draw_skeleton_frames, encode_gif, encode_png, image_frame, side_by_side};
+use features::projection::View;
+use features::synth::{generate_sequence, SynthConfig};
+use features::Layout;
+use image::RgbImage;
+use ndarray::Axis;
 
 use datasets::{DatasetId, ImageSequence, Sequence, Units};
 
 /// The most frames an animated GIF gets; longer sequences are subsampled evenly.
 pub const GIF_MAX_FRAMES: usize = 60;
 
-/// Default drawing size in pixels (one panel of a strip).
-pub const DEFAULT_SIZE: (u32, u32) = (320, 320);
-
-/// The largest width or height accepted (a strip may be several panels wide).
-pub const MAX_SIDE: u32 = 4096;
-
-/// The confidence below which a joint counts as missing.
-pub const CONFIDENCE_THRESHOLD: f64 = 0.5;
-
-/// The background of skeleton drawings.
-const WHITE: Rgb<u8> = Rgb([255, 255, 255]);
-
-/// The dot colour of joints filled by the missing-joint policy.
-const FILLED_COLOUR: [u8; 3] = [190, 190, 190];
-
-/// Free pixels around the drawing.
-const MARGIN: f64 = 12.0;
+/// The drawing of a sequence is `features::draw`'s; its sizes and its missing-joint threshold, and the
+/// synthetic ids of `features::synth`, are re-exported under their old paths.
+pub use features::draw::{Prepared, CONFIDENCE_THRESHOLD, DEFAULT_SIZE, MAX_SIDE};
+pub use features::synth::{parse_synthetic_id, synthetic_ids};
 
 /// The dataset names `bench-eval render` knows (besides `csv:PATH`): `synthetic` and every dataset of
 /// [`DatasetId::ALL`] but Iris.
@@ -153,86 +129,6 @@ pub fn parse_view(text: &str) -> Result<View, String> {
         "side" => Ok(View::Side),
         _ => Err(format!("expected front or side, got '{text}'")),
     }
-}
-
-/// The subjects of synthetic sequences (`s1`..`s4`) and their repetitions (`r1`..`r3`): the default
-/// [`SynthConfig`].
-fn synth_limits() -> (usize, usize) {
-    let c = SynthConfig::default();
-    (c.subjects, c.repetitions)
-}
-
-/// Every synthetic sequence id: `<action>[-<mistake>]-s<subject>-r<repetition>`, subjects and repetitions
-/// from 1 (the generator's subject 0 is `s1`), e.g. `squat-s1-r1`, `squat-knees-in-s1-r1`, `walk-s4-r3`.
-pub fn synthetic_ids() -> Vec<String> {
-    let (subjects, repetitions) = synth_limits();
-    let mut ids = Vec::new();
-    for action in Action::ALL {
-        let mut variants = vec![action.name().to_string()];
-        variants.extend(
-            action
-                .mistakes()
-                .iter()
-                .map(|m| format!("{}-{}", action.name(), m.name())),
-        );
-        for variant in variants {
-            for s in 1..=subjects {
-                for r in 1..=repetitions {
-                    ids.push(format!("{variant}-s{s}-r{r}"));
-                }
-            }
-        }
-    }
-    ids
-}
-
-fn synthetic_hint() -> String {
-    let (subjects, repetitions) = synth_limits();
-    format!(
-        "synthetic ids are <action>[-<mistake>]-s<1..{subjects}>-r<1..{repetitions}>, e.g. squat-s1-r1, \
-         squat-knees-in-s1-r1, walk-s2-r3; actions: {}; mistakes: squat {}, shoulder-abduction {}",
-        Action::ALL.map(Action::name).join(", "),
-        Action::Squat.mistakes().iter().map(|m| m.name()).collect::<Vec<_>>().join(", "),
-        Action::ShoulderAbduction
-            .mistakes()
-            .iter()
-            .map(|m| m.name())
-            .collect::<Vec<_>>()
-            .join(", "),
-    )
-}
-
-/// Parses a synthetic id into action, mistake, 0-based subject and 0-based repetition.
-pub fn parse_synthetic_id(id: &str) -> Result<(Action, Option<Mistake>, usize, usize)> {
-    let bad = || anyhow!("unknown synthetic sequence '{id}'; {}", synthetic_hint());
-    let (rest, rep) = id.rsplit_once("-r").ok_or_else(bad)?;
-    let (name, subject) = rest.rsplit_once("-s").ok_or_else(bad)?;
-    let subject: usize = subject.parse().map_err(|_| bad())?;
-    let rep: usize = rep.parse().map_err(|_| bad())?;
-    let (subjects, repetitions) = synth_limits();
-    if !(1..=subjects).contains(&subject) || !(1..=repetitions).contains(&rep) {
-        return Err(bad());
-    }
-    // Action names contain hyphens (sit-down): take the longest action name that the name starts with.
-    let action = Action::ALL
-        .into_iter()
-        .filter(|a| name == a.name() || name.starts_with(&format!("{}-", a.name())))
-        .max_by_key(|a| a.name().len())
-        .ok_or_else(bad)?;
-    let mistake = match name
-        .strip_prefix(action.name())
-        .and_then(|m| m.strip_prefix('-'))
-    {
-        None => None,
-        Some(m) => {
-            let mistake = Mistake::from_name(m).map_err(|_| bad())?;
-            if !action.mistakes().contains(&mistake) {
-                return Err(bad());
-            }
-            Some(mistake)
-        }
-    };
-    Ok((action, mistake, subject - 1, rep - 1))
 }
 
 /// Generates the synthetic sequence `id` (see [`synthetic_ids`]) in `layout` with `seed`, as a
@@ -343,86 +239,18 @@ pub fn load_skeleton(args: &RenderArgs) -> Result<(Sequence, String)> {
     }
 }
 
-/// Positions prepared for drawing: metres, missing joints filled, turned to face `+z`, and which joint
-/// positions were filled `(frames, joints)`.
-pub struct Prepared {
-    /// The sequence to draw.
-    pub skeleton: SkeletonSequence,
-    /// `true` where the missing-joint policy replaced a position.
-    pub filled: Array2<bool>,
-}
-
-/// Converts a loaded sequence into what is drawn (see the module documentation): metres, the missing-joint
-/// policy applied (interpolation, threshold [`CONFIDENCE_THRESHOLD`]; never-seen joints put on their parent),
-/// and sensor-frame data turned to face `+z` when `turn_sensor_frame` and the body's mean depth is positive.
+/// Converts a loaded sequence into what is drawn ([`features::draw::prepare`] on its positions in metres):
+/// the missing-joint policy applied, and sensor-frame data turned to face `+z` when `turn_sensor_frame`.
 pub fn prepare(seq: &Sequence, turn_sensor_frame: bool) -> Result<Prepared> {
-    let file = &seq.id;
-    if seq.frames() == 0 {
-        bail!("{file}: the sequence has no frames");
-    }
-    let layout = seq.layout;
-    let mut positions = seq.positions_in_metres();
-    let joints = layout.joint_count();
-    let frames = seq.frames();
-    let mut filled = Array2::from_elem((frames, joints), false);
-    let mut never_seen = vec![false; joints];
-    if let Some(conf) = &seq.confidence {
-        // Checks the shapes (confidence `(frames, joints)`) and values before anything is indexed.
-        let raw = SkeletonSequence::new(layout, positions, Some(conf.clone()))
-            .with_context(|| format!("{file}: invalid positions or confidences"))?;
-        never_seen = conf
-            .columns()
-            .into_iter()
-            .map(|c| c.iter().all(|&v| v < CONFIDENCE_THRESHOLD))
-            .collect();
-        if never_seen.iter().all(|&n| n) {
-            bail!(
-                "{file}: no joint has confidence >= {CONFIDENCE_THRESHOLD} in any frame: nothing to draw"
-            );
-        }
-        filled = conf.mapv(|c| c < CONFIDENCE_THRESHOLD);
-        let config = MissingJoints {
-            policy: MissingJointPolicy::Interpolate,
-            confidence_threshold: CONFIDENCE_THRESHOLD,
-            unseen: UnseenJoint::Keep,
-        };
-        positions = fill_missing(&raw, &config)
-            .with_context(|| format!("{file}: filling missing joints"))?
-            .into_parts()
-            .1;
-        // Never-seen joints: onto the nearest seen ancestor (parents precede children), else the nearest seen
-        // descendant is not looked for; a root never seen takes the first seen joint.
-        let parents = layout.parents();
-        let fallback = never_seen.iter().position(|&n| !n).unwrap_or(0);
-        for j in 0..joints {
-            if !never_seen[j] {
-                continue;
-            }
-            let mut anchor = parents[j];
-            while let Some(a) = anchor {
-                if !never_seen[a] {
-                    break;
-                }
-                anchor = parents[a];
-            }
-            let anchor = anchor.unwrap_or(fallback);
-            for t in 0..frames {
-                for k in 0..3 {
-                    positions[[t, j, k]] = positions[[t, anchor, k]];
-                }
-            }
-        }
-    }
-    if turn_sensor_frame {
-        let mean_z = positions.index_axis(Axis(2), 2).mean().unwrap_or(0.0);
-        if mean_z > 0.0 {
-            positions.index_axis_mut(Axis(2), 0).mapv_inplace(|v| -v);
-            positions.index_axis_mut(Axis(2), 2).mapv_inplace(|v| -v);
-        }
-    }
-    let skeleton = SkeletonSequence::new(layout, positions, None)
-        .with_context(|| format!("{file}: invalid positions"))?;
-    Ok(Prepared { skeleton, filled })
+    let positions = seq.positions_in_metres();
+    let confidence = seq.confidence.as_ref();
+    Ok(features::draw::prepare(
+        &seq.id,
+        seq.layout,
+        positions,
+        confidence,
+        turn_sensor_frame,
+    )?)
 }
 
 /// The frames an output draws, 0-based, checked against the frame count.
@@ -458,103 +286,6 @@ pub fn frames_to_draw(output: Output, frames: usize, id: &str) -> Result<Vec<usi
             (0..frames).step_by(step).collect()
         }
     })
-}
-
-/// Draws the frames `picks`, all at one scale. With `recentre` (strips) each panel is centred horizontally on
-/// its own pose, heights staying comparable; otherwise (GIFs) one box holds every frame drawn, so that a
-/// person walking about moves in the picture. Never the whole sequence's box: a long take in which the
-/// person walks about would shrink every pose to a few pixels.
-fn draw_skeleton_frames(
-    prepared: &Prepared,
-    picks: &[usize],
-    view: View,
-    (width, height): (u32, u32),
-    recentre: bool,
-) -> Result<Vec<RgbImage>> {
-    let skeleton = &prepared.skeleton;
-    let layout = skeleton.layout();
-    let boxes = picks
-        .iter()
-        .map(|&t| BoundingBox::of_points(skeleton.positions().index_axis(Axis(0), t), view))
-        .collect::<features::Result<Vec<_>>>()?;
-    let union = boxes
-        .iter()
-        .copied()
-        .reduce(BoundingBox::union)
-        .ok_or_else(|| anyhow!("no frames to draw"))?;
-    let widest = boxes.iter().map(|b| b.max_h - b.min_h).fold(0.0, f64::max);
-    let margin = MARGIN.min(f64::from(width.min(height)) / 4.0);
-    let base = PoseStyle::by_side(layout);
-    picks
-        .iter()
-        .zip(&boxes)
-        .map(|(&t, own)| {
-            let bbox = if recentre {
-                let centre = (own.min_h + own.max_h) / 2.0;
-                BoundingBox {
-                    min_h: centre - widest / 2.0,
-                    max_h: centre + widest / 2.0,
-                    ..union
-                }
-            } else {
-                union
-            };
-            let projection = Projection::fit(bbox, view, width, height, margin)?;
-            let mut style = base.clone();
-            for j in 0..layout.joint_count() {
-                if prepared.filled[[t, j]] {
-                    style.joint_colours[j] = FILLED_COLOUR;
-                }
-            }
-            let mut canvas = Canvas::new(projection, WHITE);
-            canvas.draw_pose(skeleton.positions().index_axis(Axis(0), t), layout, &style)?;
-            Ok(canvas.into_image())
-        })
-        .collect()
-}
-
-fn image_frame(seq: &ImageSequence, t: usize, size: Option<(u32, u32)>) -> Result<RgbImage> {
-    let frame = seq.frames.index_axis(Axis(0), t);
-    let (h, w) = frame.dim();
-    let max = frame.iter().copied().max().unwrap_or(0);
-    // Masks are 0/1: draw them white on black; grey frames as they are.
-    let scale = if max <= 1 { 255u8 } else { 1 };
-    let (Ok(w32), Ok(h32)) = (u32::try_from(w), u32::try_from(h)) else {
-        bail!("{}: frame of {w} x {h} pixels is too large", seq.id);
-    };
-    let mut image = RgbImage::new(w32, h32);
-    for ((r, c), &v) in frame.indexed_iter() {
-        let g = v.saturating_mul(scale);
-        image.put_pixel(c as u32, r as u32, Rgb([g, g, g]));
-    }
-    Ok(match size {
-        Some((tw, th)) if (tw, th) != (w32, h32) => {
-            image::imageops::resize(&image, tw, th, image::imageops::FilterType::Nearest)
-        }
-        _ => image,
-    })
-}
-
-fn side_by_side(panels: &[RgbImage]) -> Result<RgbImage> {
-    let Some(first) = panels.first() else {
-        bail!("no frames to draw");
-    };
-    let (w, h) = first.dimensions();
-    let total = u32::try_from(panels.len())
-        .ok()
-        .and_then(|n| n.checked_mul(w))
-        .filter(|&t| t <= 8 * MAX_SIDE)
-        .ok_or_else(|| {
-            anyhow!(
-                "a strip of {} panels {w} pixels wide is too wide",
-                panels.len()
-            )
-        })?;
-    let mut strip = RgbImage::from_pixel(total, h, WHITE);
-    for (k, panel) in panels.iter().enumerate() {
-        image::imageops::replace(&mut strip, panel, i64::from(w) * k as i64, 0);
-    }
-    Ok(strip)
 }
 
 /// Encodes into memory, then writes atomically: a failed write leaves an existing picture as it was.
@@ -595,8 +326,8 @@ pub fn render(args: &RenderArgs) -> Result<Rendered> {
         }
         Loaded::Images(seq) => picks
             .iter()
-            .map(|&t| image_frame(seq, t, args.size))
-            .collect::<Result<_>>()?,
+            .map(|&t| image_frame(&seq.id, seq.frames.index_axis(Axis(0), t), args.size))
+            .collect::<features::Result<_>>()?,
     };
     let image = match args.output {
         Output::Gif => {

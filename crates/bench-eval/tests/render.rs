@@ -1,15 +1,15 @@
 //! `bench-eval render`: synthetic frames, strips and GIFs of the requested size, clear errors for bad ids and
 //! frames, the per-file CAD-60 path with missing joints on a file written from the specification, and, with
 //! `SOM_DATASETS` set, one UI-PRMD and one CAD-60 frame that must look like a standing or squatting person.
+//! (The drawing itself, missing joints and the turn to the viewer included, is tested in `features::draw`;
+//! the synthetic ids in `features::synth`.)
 
 use std::path::{Path, PathBuf};
 
 use bench_eval::render::{
-    frames_to_draw, load_skeleton, parse_size, parse_synthetic_id, prepare, render, synthetic_ids,
-    Output, RenderArgs, GIF_MAX_FRAMES,
+    frames_to_draw, load_skeleton, parse_size, prepare, render, Output, RenderArgs, GIF_MAX_FRAMES,
 };
 use features::projection::View;
-use features::synth::{Action, Mistake};
 use features::Layout;
 use image::{AnimationDecoder, ImageReader};
 
@@ -196,24 +196,6 @@ fn bad_ids_frames_datasets_and_sizes_are_clear_errors() {
     }
 }
 
-#[test]
-fn every_synthetic_id_parses_back() {
-    let ids = synthetic_ids();
-    // 8 actions + 3 squat mistakes + 2 abduction mistakes = 13 variants, 4 subjects, 3 repetitions.
-    assert_eq!(ids.len(), 13 * 4 * 3);
-    for id in &ids {
-        parse_synthetic_id(id).unwrap();
-    }
-    assert_eq!(
-        parse_synthetic_id("squat-knees-in-s1-r1").unwrap(),
-        (Action::Squat, Some(Mistake::KneesIn), 0, 0)
-    );
-    assert_eq!(
-        parse_synthetic_id("sit-down-s4-r3").unwrap(),
-        (Action::SitDown, None, 3, 2)
-    );
-}
-
 /// One CAD-60 frame line from the specification: frame number, joints 1-11 as 9 orientation values, an
 /// orientation confidence, x, y, z and a confidence, joints 12-15 as x, y, z, confidence, a trailing comma.
 fn cad60_line(frame: usize, joints: &[[f64; 3]; 15], confidence: &[f64; 15]) -> String {
@@ -284,16 +266,12 @@ fn a_cad60_file_is_read_alone_with_missing_joints_filled_and_turned_to_face_the_
     assert_eq!(r.filled, 2);
     assert!(r.source.contains("0510160858.txt"), "{}", r.source);
 
+    // Read in metres with its confidences, so that the drawing (tested in features::draw) fills and turns it.
     let (seq, _) = load_skeleton(&a).unwrap();
-    let prepared = prepare(&seq, true).unwrap();
-    let p = prepared.skeleton.positions();
-    // Filled head: interpolated between its good frames, not at the sensor's origin.
+    assert!((seq.positions_in_metres()[[0, 0, 1]] - 0.7).abs() < 1e-9);
+    assert_eq!(seq.confidence.as_ref().map(|c| c[[1, 0]]), Some(0.0));
+    let p = prepare(&seq, true).unwrap().skeleton.positions().to_owned();
     assert!((p[[1, 0, 1]] - 0.7).abs() < 1e-9, "head y {}", p[[1, 0, 1]]);
-    // Never-seen right foot: on its parent, the right knee.
-    assert_eq!(p[[0, 14, 1]], p[[0, 10, 1]]);
-    // Turned to face +z: the person's left shoulder now at +x (the viewer's right in the front view).
-    assert!(p[[0, 3, 0]] > p[[0, 5, 0]]);
-    assert!(p[[0, 0, 2]] < 0.0);
 
     a.sequence = "0510160859".to_string();
     let m = format!("{:#}", render(&a).unwrap_err());

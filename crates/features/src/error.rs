@@ -131,6 +131,72 @@ pub enum FeatureError {
     /// The image encoder failed (including IO errors of the caller's writer).
     #[error("image encoding failed: {0}")]
     Encoding(#[from] image::ImageError),
+    /// A synthetic sequence id that [`crate::synth::parse_synthetic_id`] does not read, with the ids it knows.
+    #[error(
+        "unknown synthetic sequence '{id}'; {}",
+        crate::synth::synthetic_hint()
+    )]
+    UnknownSyntheticId {
+        /// The id given.
+        id: String,
+    },
+    /// A named sequence to draw with no frames.
+    #[error("{name}: the sequence has no frames")]
+    NoFrames {
+        /// The sequence's name.
+        name: String,
+    },
+    /// A sequence to draw in which no joint is ever seen.
+    #[error("{name}: no joint has confidence >= {threshold} in any frame: nothing to draw")]
+    NothingSeen {
+        /// The sequence's name.
+        name: String,
+        /// The confidence threshold in use.
+        threshold: f64,
+    },
+    /// No frame (or panel) was given to draw.
+    #[error("no frames to draw")]
+    NothingToDraw,
+    /// An image frame whose size does not fit a picture's `u32` sides.
+    #[error("{name}: frame of {width} x {height} pixels is too large")]
+    FrameTooLarge {
+        /// The sequence's name.
+        name: String,
+        /// Width in pixels.
+        width: usize,
+        /// Height in pixels.
+        height: usize,
+    },
+    /// A strip of panels wider than the widest picture drawn.
+    #[error("a strip of {panels} panels {width} pixels wide is too wide")]
+    StripTooWide {
+        /// The number of panels.
+        panels: usize,
+        /// The width of one panel.
+        width: u32,
+    },
+    /// What went wrong with a named sequence, and at which step (the cause is the source).
+    #[error("{name}: {context}")]
+    Named {
+        /// The sequence's name.
+        name: String,
+        /// The step, e.g. `filling missing joints`.
+        context: &'static str,
+        /// The cause.
+        #[source]
+        source: Box<FeatureError>,
+    },
+}
+
+impl FeatureError {
+    /// `source`, said of the sequence `name` at step `context`.
+    pub fn named(name: &str, context: &'static str, source: FeatureError) -> FeatureError {
+        FeatureError::Named {
+            name: name.to_string(),
+            context,
+            source: Box::new(source),
+        }
+    }
 }
 
 /// Shorthand for results of this crate.

@@ -30,6 +30,10 @@
 //!
 //! Every sequence has its own random stream derived from the seed, the subject, the action, the mistake and
 //! the repetition, so the data of one sequence does not change when others are added or removed.
+//!
+//! # Names
+//! One sequence of the default [`SynthConfig`] is named `<action>[-<mistake>]-s<subject>-r<repetition>`
+//! ([`synthetic_ids`], [`parse_synthetic_id`]), e.g. `squat-knees-in-s1-r1`.
 
 use std::f64::consts::PI;
 
@@ -382,8 +386,10 @@ pub fn generate_sequence(
 
 /// Walking speed at body scale 1 and speed 1, metres a second.
 mod body;
+mod ids;
 
 use body::*;
+pub use ids::*;
 
 #[cfg(test)]
 mod tests {

@@ -18,6 +18,9 @@ use crate::projection::{BoundingBox, Projection, View};
 use crate::raster;
 use crate::skeleton::{check_frame, SkeletonSequence};
 
+mod sequence;
+pub use sequence::*;
+
 /// Red, for joints and bones in error.
 pub const RED: Rgb<u8> = Rgb([220, 30, 30]);
 /// The default bone colour of a person's left side (blue).
