@@ -154,6 +154,27 @@ pub fn pose_rows_to_positions(poses: ArrayView2<'_, f64>) -> Result<Array3<f64>>
     Ok(Array3::from_shape_vec((frames, 13, 3), data).expect("39 = 13 x 3"))
 }
 
+/// The left-right mirror image of a 39-value hip-relative joint sequence: x negated (a reflection of the
+/// scene in the camera's y-z plane) and the left and right joints swapped, so a right-handed performance
+/// becomes a left-handed one (CAD-60 has one left-handed person). Other widths are returned unchanged.
+pub fn mirrored(poses: &Array2<f64>) -> Array2<f64> {
+    if poses.ncols() != 39 {
+        return poses.clone();
+    }
+    // COMMON13: head, neck, torso, l-shoulder, l-elbow, l-hand, r-shoulder, r-elbow, r-hand, l-hip, l-knee,
+    // r-hip, r-knee.
+    const SWAP: [usize; 13] = [0, 1, 2, 6, 7, 8, 3, 4, 5, 11, 12, 9, 10];
+    let mut out = Array2::zeros(poses.raw_dim());
+    for (t, row) in poses.outer_iter().enumerate() {
+        for (j, &src) in SWAP.iter().enumerate() {
+            out[[t, 3 * j]] = -row[3 * src];
+            out[[t, 3 * j + 1]] = row[3 * src + 1];
+            out[[t, 3 * j + 2]] = row[3 * src + 2];
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

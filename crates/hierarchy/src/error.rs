@@ -142,6 +142,44 @@ pub enum ConfigError {
         #[source]
         source: som_core::ParamError,
     },
+    /// A variant token ([`crate::config::variant`]) without the number it needs after its name.
+    #[error("bad number in variant token {token}")]
+    VariantNumber {
+        /// The token.
+        token: String,
+        /// Why the number does not parse.
+        #[source]
+        error: std::num::ParseFloatError,
+    },
+    /// A variant token of the form `at:LAYER=A` or `subA/B` without its separator.
+    #[error("bad token {0}")]
+    VariantToken(String),
+    /// A variant token whose value is not a number.
+    #[error("bad token {token}")]
+    VariantTokenNumber {
+        /// The token.
+        token: String,
+        /// Why the number does not parse.
+        #[source]
+        error: std::num::ParseFloatError,
+    },
+    /// A `subA/B` variant token whose counts are not whole numbers.
+    #[error("{0}")]
+    VariantInteger(std::num::ParseIntError),
+    /// A variant token naming a layer the architecture does not have.
+    #[error("no layer {0}")]
+    VariantLayer(String),
+    /// A variant token the language does not know.
+    #[error("unknown variant token {0}")]
+    UnknownVariantToken(String),
+    /// The architecture a variant makes breaks a rule.
+    #[error("variant {spec}: {error}")]
+    Variant {
+        /// The variant.
+        spec: String,
+        /// The broken rule.
+        error: Box<ConfigError>,
+    },
 }
 
 /// Input data that cannot be trained on or inferred from.

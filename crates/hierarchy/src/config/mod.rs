@@ -278,6 +278,7 @@ pub const MAX_READOUT_NEIGHBOURS: usize = 64;
 pub const MAX_FRAME_WINDOW: usize = 4096;
 
 mod parse;
+pub mod variant;
 
 pub use parse::default_network;
 use parse::*;

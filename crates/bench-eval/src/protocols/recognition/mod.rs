@@ -60,7 +60,6 @@ use features::{Layout, SkeletonSequence};
 use hierarchy::{ArchitectureConfig, Hierarchy, TrainingSequence};
 use ndarray::Array2;
 use serde_json::json;
-use som_core::NetworkParams;
 
 use super::{markdown_table, try_parallel_map, Context, Outcome, SummaryRow};
 use crate::metrics::{ConfusionMatrix, Metrics};
@@ -289,7 +288,7 @@ pub(super) fn synthetic_task(
         .collect();
     let mut arch = quick_config(ArchitectureConfig::architecture_a());
     for l in &mut arch.layers {
-        if let NetworkParams::Gwr(g) = &mut l.network {
+        if let som_core::NetworkParams::Gwr(g) = &mut l.network {
             g.max_nodes = max_nodes;
         }
     }
@@ -458,22 +457,5 @@ mod tests {
         let text = readout_section(&grid[0], &sel);
         assert!(text.contains("(chosen)"), "{text}");
         assert!(text.contains("departure from the chapter"), "{text}");
-    }
-
-    #[test]
-    fn variants_apply_their_tokens() {
-        let base = ArchitectureConfig::architecture_a();
-        let v = variant(&base, "online+sts1+cap2+at:pose1=0.5").unwrap();
-        assert_eq!(v.labelling, hierarchy::config::Labelling::Online);
-        assert_eq!(v.layer("sts").unwrap().window, 1);
-        assert_eq!(
-            v.layer("pose1").unwrap().network.max_nodes(),
-            2 * base.layer("pose1").unwrap().network.max_nodes()
-        );
-        match &v.layer("pose1").unwrap().network {
-            NetworkParams::Gwr(g) => assert_eq!(g.activity_threshold, 0.5),
-            other => panic!("not GWR: {other:?}"),
-        }
-        assert!(variant(&base, "nonsense").is_err());
     }
 }

@@ -3,6 +3,11 @@
 
 use super::*;
 
+/// The variant language of the candidate grid is the hierarchy's ([`hierarchy::config::variant`]).
+pub use hierarchy::config::variant::{
+    activity_threshold_mut, scale_thresholds, variant, with_subsample,
+};
+
 /// Frames of the sliding-window majority reported beside the per-frame and per-sequence measures: 45
 /// frames, 3 s of CAD-60 at 15 fps (fixed in advance, not tuned). For a decision interval of n frames the
 /// window holds `WINDOW_FRAMES / n` decisions.
@@ -27,51 +32,14 @@ pub struct Evaluation {
 }
 
 /// At every decision, the majority of the last `w` decisions (ties to the lowest id; None entries do not
-/// vote).
+/// vote): the streaming vote of the hierarchy ([`hierarchy::SlidingVote`]) over a whole list.
 pub fn sliding_majority(labels: &[Option<u32>], w: usize, classes: usize) -> Vec<Option<u32>> {
-    let w = w.max(1);
-    let mut votes = vec![0usize; classes];
-    let mut out = Vec::with_capacity(labels.len());
-    for (t, l) in labels.iter().enumerate() {
-        if let Some(v) = l.and_then(|l| votes.get_mut(l as usize)) {
-            *v += 1;
-        }
-        if t >= w {
-            if let Some(v) = labels[t - w].and_then(|l| votes.get_mut(l as usize)) {
-                *v -= 1;
-            }
-        }
-        let mut best: Option<(usize, usize)> = None;
-        for (c, &v) in votes.iter().enumerate() {
-            if v > 0 && best.is_none_or(|(_, b)| v > b) {
-                best = Some((c, v));
-            }
-        }
-        out.push(best.map(|(c, _)| c as u32));
-    }
-    out
+    let mut vote = hierarchy::SlidingVote::new(w, classes);
+    labels.iter().map(|&l| vote.push(l)).collect()
 }
 
-/// The left-right mirror image of a 39-value hip-relative joint sequence: x negated (a reflection of the
-/// scene in the camera's y-z plane) and the left and right joints swapped, so a right-handed performance
-/// becomes a left-handed one (CAD-60 has one left-handed person). Other widths are returned unchanged.
-pub fn mirrored(poses: &Array2<f64>) -> Array2<f64> {
-    if poses.ncols() != 39 {
-        return poses.clone();
-    }
-    // COMMON13: head, neck, torso, l-shoulder, l-elbow, l-hand, r-shoulder, r-elbow, r-hand, l-hip, l-knee,
-    // r-hip, r-knee.
-    const SWAP: [usize; 13] = [0, 1, 2, 6, 7, 8, 3, 4, 5, 11, 12, 9, 10];
-    let mut out = Array2::zeros(poses.raw_dim());
-    for (t, row) in poses.outer_iter().enumerate() {
-        for (j, &src) in SWAP.iter().enumerate() {
-            out[[t, 3 * j]] = -row[3 * src];
-            out[[t, 3 * j + 1]] = row[3 * src + 1];
-            out[[t, 3 * j + 2]] = row[3 * src + 2];
-        }
-    }
-    out
-}
+/// The mirror image of a hip-relative joint sequence is the features crate's ([`features::encode::mirrored`]).
+pub use features::encode::mirrored;
 
 /// The training and test sequences a candidate sees: mirrored training copies added when it asks
 /// ([`Candidate::mirror`]). (Its torso scaling is the architecture's own,
@@ -381,165 +349,6 @@ pub fn select(
         readout: grid[candidate].readouts[r],
         scores,
     })
-}
-
-pub(super) fn scale_thresholds(config: &ArchitectureConfig, scale: f64) -> ArchitectureConfig {
-    // Moves every GWR-type activity threshold towards 1 (scale > 1: more nodes) or towards 0 in the
-    // distance domain: a_T = exp(-d_T) with d_T divided by `scale`.
-    let mut c = config.clone();
-    for l in &mut c.layers {
-        if let Some(a) = activity_threshold_mut(&mut l.network) {
-            let d = -a.ln();
-            *a = (-d / scale).exp().clamp(1e-6, 1.0);
-        }
-    }
-    c
-}
-
-pub(super) fn activity_threshold_mut(p: &mut NetworkParams) -> Option<&mut f64> {
-    match p {
-        NetworkParams::Gwr(g) => Some(&mut g.activity_threshold),
-        NetworkParams::GammaGwr(g) => Some(&mut g.gwr.activity_threshold),
-        NetworkParams::Gng(_) => None,
-    }
-}
-
-pub(super) fn with_subsample(
-    config: &ArchitectureConfig,
-    first: usize,
-    rest: usize,
-) -> ArchitectureConfig {
-    let mut c = config.clone();
-    for l in &mut c.layers {
-        if l.network.kind() == som_core::NetworkKind::GammaGwr {
-            continue;
-        }
-        let layer1 = l.inputs.iter().all(|i| i == "pose" || i == "motion");
-        l.subsample = if layer1 { first } else { rest };
-    }
-    c
-}
-
-/// Applies a candidate spec to `base`: `+`-separated tokens, applied in order.
-/// - `preset`: no change; `dX`: every GWR distance threshold (-ln a_T) times X;
-/// - `at:LAYER=A`: that layer's a_T; `ep12=E`: epochs of layers 1-2; `epsts=E`: epochs of the top layer;
-/// - `sts1`/`sts3`: the top layer's window q; `zscore`/`minmax`: normalisation; `online`/`frozen`:
-///   labelling; `hist`: sequences labelled by summed label histograms; `robust`: 1st-99th percentile
-///   min-max; `lagX`: motion over X frames; `mw=X`: the top
-///   layer's weight on its motion inputs; `lrX`/`nlrX`: GWR BMU / neighbour learning rate; `hX`: GWR firing threshold h_T;
-///   `capX`: node caps times X; `gng`: GNG layers (one insertion every 100 inputs); `subA/B`: layer-1 /
-///   higher-layer subsampling; `mirror`: no change to the architecture, the protocol adds mirrored
-///   training copies ([`Candidate::mirror`]); `torso`: every frame divided by its torso length, by the
-///   hierarchy itself ([`hierarchy::ArchitectureConfig::torso_scaling`]).
-pub fn variant(base: &ArchitectureConfig, spec: &str) -> Result<ArchitectureConfig> {
-    let mut c = base.clone();
-    let num = |t: &str, p: &str| -> Result<f64> {
-        t[p.len()..]
-            .parse::<f64>()
-            .with_context(|| format!("bad number in variant token {t}"))
-    };
-    for t in spec.split('+').map(str::trim).filter(|t| !t.is_empty()) {
-        let top = c
-            .layers
-            .iter()
-            .position(|l| l.inputs.len() > 1)
-            .unwrap_or(c.layers.len() - 1);
-        match t {
-            "preset" | "mirror" => {}
-            "torso" => c.torso_scaling = true,
-            "zscore" => c.normalization = hierarchy::config::Normalization::ZScore,
-            "minmax" => c.normalization = hierarchy::config::Normalization::MinMax,
-            "online" => c.labelling = hierarchy::config::Labelling::Online,
-            "frozen" => c.labelling = hierarchy::config::Labelling::Frozen,
-            "gng" => c = c.with_gng_layers(100),
-            "hist" => c.sequence_vote = hierarchy::SequenceVote::Histograms,
-            "robust" => c.normalization = hierarchy::config::Normalization::RobustMinMax,
-            _ if t.starts_with("lag") => c.motion_lag = num(t, "lag")? as usize,
-            _ if t.starts_with("mw=") => {
-                // The top layer's factor on its motion-side inputs (inputs whose name has "motion").
-                let w = num(t, "mw=")?;
-                let l = &mut c.layers[top];
-                l.input_weights = l
-                    .inputs
-                    .iter()
-                    .map(|i| if i.contains("motion") { w } else { 1.0 })
-                    .collect();
-            }
-            "sts1" | "sts3" => c.layers[top].window = if t == "sts1" { 1 } else { 3 },
-            _ if t.starts_with("at:") => {
-                let (layer, v) = t[3..]
-                    .split_once('=')
-                    .with_context(|| format!("bad token {t}"))?;
-                let v: f64 = v.parse().with_context(|| format!("bad token {t}"))?;
-                let l = c
-                    .layer_mut(layer)
-                    .with_context(|| format!("no layer {layer}"))?;
-                if let Some(a) = activity_threshold_mut(&mut l.network) {
-                    *a = v;
-                }
-            }
-            _ if t.starts_with("ep12=") => {
-                let e = num(t, "ep12=")? as usize;
-                for (i, l) in c.layers.iter_mut().enumerate() {
-                    if i != top {
-                        l.epochs = e;
-                    }
-                }
-            }
-            _ if t.starts_with("epsts=") => c.layers[top].epochs = num(t, "epsts=")? as usize,
-            _ if t.starts_with("sub") => {
-                let (x, y) = t[3..]
-                    .split_once('/')
-                    .with_context(|| format!("bad token {t}"))?;
-                c = with_subsample(&c, x.parse()?, y.parse()?);
-            }
-            _ if t.starts_with("cap") => {
-                let x = num(t, "cap")?;
-                for l in &mut c.layers {
-                    let n = ((l.network.max_nodes() as f64) * x).round().max(2.0) as usize;
-                    match &mut l.network {
-                        NetworkParams::Gwr(g) => g.max_nodes = n,
-                        NetworkParams::GammaGwr(g) => g.gwr.max_nodes = n,
-                        NetworkParams::Gng(g) => g.max_nodes = n,
-                    }
-                }
-            }
-            _ if t.starts_with("nlr")
-                || t.starts_with("lr")
-                || t.starts_with('h')
-                || t.starts_with('d') =>
-            {
-                let (p, x) = if let Some(r) = t.strip_prefix("nlr") {
-                    ("nlr", r)
-                } else if let Some(r) = t.strip_prefix("lr") {
-                    ("lr", r)
-                } else {
-                    t.split_at(1)
-                };
-                let x: f64 = x.parse().with_context(|| format!("bad token {t}"))?;
-                if p == "d" {
-                    c = scale_thresholds(&c, 1.0 / x);
-                    continue;
-                }
-                for l in &mut c.layers {
-                    let g = match &mut l.network {
-                        NetworkParams::Gwr(g) => g,
-                        NetworkParams::GammaGwr(g) => &mut g.gwr,
-                        NetworkParams::Gng(_) => continue,
-                    };
-                    match p {
-                        "nlr" => g.neighbor_learning_rate = x,
-                        "lr" => g.bmu_learning_rate = x,
-                        _ => g.firing_threshold = x,
-                    }
-                }
-            }
-            _ => anyhow::bail!("unknown variant token {t}"),
-        }
-    }
-    c.validate()
-        .map_err(|e| anyhow::anyhow!("variant {spec}: {e}"))?;
-    Ok(c)
 }
 
 /// The default candidates of the new-person grid (`SOM_RECOG_GRID`, `;`-separated specs, replaces them
