@@ -57,6 +57,9 @@ pub enum AssessError {
     /// From `features` (encodings, drawing).
     #[error(transparent)]
     Feature(#[from] features::FeatureError),
+    /// The frames of a repetition do not stack into one sequence (their shapes differ).
+    #[error("{0}")]
+    Frames(ndarray::ShapeError),
     /// From `som-core` (network parameters, data, snapshots).
     #[error(transparent)]
     Som(#[from] som_core::SomError),

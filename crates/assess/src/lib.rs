@@ -52,6 +52,7 @@
 pub mod detect;
 pub mod error;
 pub mod hint;
+pub mod live;
 pub mod localise;
 pub mod model;
 pub mod normalise;
@@ -63,6 +64,7 @@ pub mod trajectory;
 pub use detect::{auc, peak_windowed, percentile, roc_curve, Confusion, RocPoint};
 pub use error::{AssessError, Result};
 pub use hint::{joint_hints, Direction, JointHint};
+pub use live::{repetition_verdict, FrameStep, RepetitionStream, Verdict};
 pub use localise::{localise, localise_scaled, Localisation};
 pub use model::{
     separating_threshold, AssessmentModel, Assessor, Enrolment, FitOptions, FrameFeedback,
