@@ -13,11 +13,11 @@
 //! field and the stream goes on. With a file, a readable line per frame (or JSON with `--json`) and a
 //! verdict per repetition.
 
-use std::io::{BufRead, Read as _, Write};
+use std::io::{BufRead, Write};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::{anyhow, bail, Context as _, Result};
+use anyhow::{bail, Context as _, Result};
 use assess::{AssessmentModel, FrameFeedback};
 use clap::Args;
 use features::{Layout, SkeletonSequence};
@@ -26,7 +26,13 @@ use serde::Serialize;
 use serde_json::json;
 
 use crate::live::{frame_json, repetition_verdict, LineError, LiveStream};
-use crate::protocols::assessment::{load_ui_prmd, synthetic_data, AssessmentData};
+
+#[cfg(test)]
+use crate::protocols::assessment::synthetic_data;
+use crate::protocols::assessment::{load_named, AssessmentData};
+/// The skeleton CSV's writer and its bounded line reader for live input are the format's
+/// ([`datasets::generic_csv`]).
+pub use datasets::generic_csv::{read_line, write_skeleton_csv, MAX_LINE_BYTES};
 
 /// `bench-eval assess`.
 #[derive(Debug, Clone, Args)]
@@ -147,18 +153,7 @@ pub fn read_skeleton_csv(path: &Path) -> Result<Vec<(String, String, SkeletonSeq
 }
 
 fn load(cmd: &AssessTrainCmd) -> Result<AssessmentData> {
-    match cmd.dataset.as_str() {
-        "ui-prmd" => {
-            let root = cmd
-                .datasets
-                .clone()
-                .or_else(datasets::dataset_root)
-                .ok_or_else(|| anyhow!("UI-PRMD: set SOM_DATASETS or pass --datasets"))?;
-            load_ui_prmd(&datasets::DatasetId::UiPrmd.dir(&root))
-        }
-        "synthetic" => synthetic_data(cmd.seed, 5),
-        other => bail!("--dataset: expected ui-prmd or synthetic, got '{other}'"),
-    }
+    load_named(&cmd.dataset, cmd.datasets.as_deref(), cmd.seed)
 }
 
 /// Trains and saves a model; returns what it did.
@@ -317,35 +312,6 @@ pub fn run_assess_train(cmd: &AssessTrainCmd) -> Result<TrainSummary> {
     })
 }
 
-/// Writes a repetition as skeleton CSV rows (with the header first when `header`).
-pub fn write_skeleton_csv<W: Write>(
-    w: &mut W,
-    header: bool,
-    sequence: &str,
-    subject: u32,
-    label: &str,
-    skeleton: &SkeletonSequence,
-) -> Result<()> {
-    let names = skeleton.layout().names();
-    if header {
-        let mut line = String::from("sequence,subject,label,frame");
-        for n in names {
-            line.push_str(&format!(",{n}.x,{n}.y,{n}.z"));
-        }
-        writeln!(w, "{line}")?;
-    }
-    for t in 0..skeleton.frames() {
-        let mut line = format!("{sequence},{subject},{label},{t}");
-        for j in 0..names.len() {
-            for c in 0..3 {
-                line.push_str(&format!(",{}", skeleton.positions()[[t, j, c]]));
-            }
-        }
-        writeln!(w, "{line}")?;
-    }
-    Ok(())
-}
-
 fn text_line(sequence: &str, f: &FrameFeedback, threshold: f64, unit: &str) -> String {
     let Some(value) = f.feedback else {
         return format!("{sequence} frame {:>3}: warming up", f.frame);
@@ -420,50 +386,6 @@ pub fn load_model(path: &Path) -> Result<AssessmentModel> {
     let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
     crate::output::warn_if_unchecked(path, &bytes);
     AssessmentModel::from_bytes(&bytes).with_context(|| format!("loading {}", path.display()))
-}
-
-/// The longest input line `assess` accepts (a frame of 25 joints is about 1 KB).
-pub const MAX_LINE_BYTES: usize = 64 * 1024;
-
-/// Reads one line into `raw` (at most [`MAX_LINE_BYTES`]; a longer one is read to its end and dropped):
-/// `None` at the end of the input, `Some(Err(why))` for a line that is too long or not UTF-8, so that a
-/// live stream can report it and go on.
-pub(crate) fn read_line<R: BufRead>(
-    input: &mut R,
-    raw: &mut Vec<u8>,
-) -> std::io::Result<Option<std::result::Result<String, String>>> {
-    raw.clear();
-    let read = input
-        .by_ref()
-        .take(MAX_LINE_BYTES as u64 + 1)
-        .read_until(b'\n', raw)?;
-    if read == 0 {
-        return Ok(None);
-    }
-    if raw.len() > MAX_LINE_BYTES && raw.last() != Some(&b'\n') {
-        // Skip the rest of the line without keeping it.
-        let mut rest = Vec::new();
-        loop {
-            rest.clear();
-            let n = input
-                .by_ref()
-                .take(MAX_LINE_BYTES as u64)
-                .read_until(b'\n', &mut rest)?;
-            if n == 0 || rest.last() == Some(&b'\n') {
-                break;
-            }
-        }
-        return Ok(Some(Err(format!(
-            "line longer than {MAX_LINE_BYTES} bytes (a frame is one line of comma-separated numbers)"
-        ))));
-    }
-    Ok(Some(match std::str::from_utf8(raw) {
-        Ok(text) => Ok(text.trim_end_matches(['\n', '\r']).to_string()),
-        Err(error) => Err(format!(
-            "not UTF-8 text (byte {} of the line)",
-            error.valid_up_to() + 1
-        )),
-    }))
 }
 
 /// Runs `assess`, writing to `out`; returns the per-frame latency (parse + assess + output of a frame).
@@ -620,8 +542,6 @@ pub fn run_assess_stdio(cmd: &AssessCmd) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use datasets::generic_csv::Header;
-    use features::Layout;
 
     #[test]
     fn assess_train_enrols_a_person_from_skeleton_csv_files() {
@@ -669,37 +589,5 @@ mod tests {
         assert_eq!((e.person.as_str(), e.repetitions), ("1", 2));
         let model = load_model(&cmd.out).unwrap();
         assert_eq!(model.enrolment(), Some(&e));
-    }
-
-    #[test]
-    fn rows_are_read_through_the_generic_csv_header_in_any_column_order() {
-        let mut names: Vec<String> = Vec::new();
-        for n in Layout::UiPrmd.names() {
-            for a in ["z", "x", "y"] {
-                names.push(format!("{n}.{a}"));
-            }
-        }
-        let line = format!("sequence,subject,label,frame,{}", names.join(","));
-        let h = Header::parse(&line, 1, "t.csv", None).unwrap();
-        assert_eq!(h.layout, Layout::UiPrmd);
-        assert!(Header::parse("a,b,c", 1, "t.csv", None).is_err());
-        assert!(Header::parse(
-            "sequence,subject,label,frame,foo.x,foo.y,foo.z",
-            1,
-            "t.csv",
-            None
-        )
-        .is_err());
-        let mut row = vec!["s1".to_string(), "1".into(), "squat".into(), "0".into()];
-        row.extend((0..66).map(|i| i.to_string()));
-        let parsed = h.row(&row.join(","), 2, "t.csv").unwrap();
-        assert_eq!(parsed.sequence, "s1");
-        // waist.x is the second of the waist's three columns (z, x, y).
-        assert_eq!(parsed.positions[[0, 0]], 1.0);
-        assert_eq!(parsed.positions[[0, 2]], 0.0);
-        row[10] = "nan".into();
-        let error = h.row(&row.join(","), 3, "t.csv").unwrap_err().to_string();
-        assert!(error.contains("t.csv line 3 column 11"), "{error}");
-        assert!(h.row("s1,1,squat", 4, "t.csv").is_err());
     }
 }

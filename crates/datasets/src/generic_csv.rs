@@ -9,11 +9,14 @@
 //! ordered by increasing frame; a sequence's subject and label do not change between its rows.
 //!
 //! [`load`] and [`parse`] read whole files; [`Header`] and [`Header::row`] read one line at a time, for live
-//! input (`bench-eval assess --input -`).
+//! input (`bench-eval assess --input -`), with [`read_line`] bounding a line's length; [`write_skeleton_csv`]
+//! writes the format.
 
+use std::io::{BufRead, Read as _, Write};
 use std::path::Path;
 
 use features::layout::Layout;
+use features::SkeletonSequence;
 use ndarray::{Array2, Array3};
 
 use super::text::{comma_fields, excerpt, integer, number, numbered_lines, read_bytes, to_str};
@@ -490,4 +493,114 @@ pub fn load(path: &Path, options: &Options) -> Result<Dataset, LoadError> {
         sequences,
         skipped: Vec::new(),
     })
+}
+
+/// Writes a repetition as skeleton CSV rows (with the header first when `header`).
+pub fn write_skeleton_csv<W: Write>(
+    w: &mut W,
+    header: bool,
+    sequence: &str,
+    subject: u32,
+    label: &str,
+    skeleton: &SkeletonSequence,
+) -> std::io::Result<()> {
+    let names = skeleton.layout().names();
+    if header {
+        let mut line = String::from("sequence,subject,label,frame");
+        for n in names {
+            line.push_str(&format!(",{n}.x,{n}.y,{n}.z"));
+        }
+        writeln!(w, "{line}")?;
+    }
+    for t in 0..skeleton.frames() {
+        let mut line = format!("{sequence},{subject},{label},{t}");
+        for j in 0..names.len() {
+            for c in 0..3 {
+                line.push_str(&format!(",{}", skeleton.positions()[[t, j, c]]));
+            }
+        }
+        writeln!(w, "{line}")?;
+    }
+    Ok(())
+}
+
+/// The longest input line [`read_line`] accepts (`bench-eval assess`, `serve`) (a frame of 25 joints is about 1 KB).
+pub const MAX_LINE_BYTES: usize = 64 * 1024;
+
+/// Reads one line into `raw` (at most [`MAX_LINE_BYTES`]; a longer one is read to its end and dropped):
+/// `None` at the end of the input, `Some(Err(why))` for a line that is too long or not UTF-8, so that a
+/// live stream can report it and go on.
+pub fn read_line<R: BufRead>(
+    input: &mut R,
+    raw: &mut Vec<u8>,
+) -> std::io::Result<Option<std::result::Result<String, String>>> {
+    raw.clear();
+    let read = input
+        .by_ref()
+        .take(MAX_LINE_BYTES as u64 + 1)
+        .read_until(b'\n', raw)?;
+    if read == 0 {
+        return Ok(None);
+    }
+    if raw.len() > MAX_LINE_BYTES && raw.last() != Some(&b'\n') {
+        // Skip the rest of the line without keeping it.
+        let mut rest = Vec::new();
+        loop {
+            rest.clear();
+            let n = input
+                .by_ref()
+                .take(MAX_LINE_BYTES as u64)
+                .read_until(b'\n', &mut rest)?;
+            if n == 0 || rest.last() == Some(&b'\n') {
+                break;
+            }
+        }
+        return Ok(Some(Err(format!(
+            "line longer than {MAX_LINE_BYTES} bytes (a frame is one line of comma-separated numbers)"
+        ))));
+    }
+    Ok(Some(match std::str::from_utf8(raw) {
+        Ok(text) => Ok(text.trim_end_matches(['\n', '\r']).to_string()),
+        Err(error) => Err(format!(
+            "not UTF-8 text (byte {} of the line)",
+            error.valid_up_to() + 1
+        )),
+    }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rows_are_read_through_the_generic_csv_header_in_any_column_order() {
+        let mut names: Vec<String> = Vec::new();
+        for n in Layout::UiPrmd.names() {
+            for a in ["z", "x", "y"] {
+                names.push(format!("{n}.{a}"));
+            }
+        }
+        let line = format!("sequence,subject,label,frame,{}", names.join(","));
+        let h = Header::parse(&line, 1, "t.csv", None).unwrap();
+        assert_eq!(h.layout, Layout::UiPrmd);
+        assert!(Header::parse("a,b,c", 1, "t.csv", None).is_err());
+        assert!(Header::parse(
+            "sequence,subject,label,frame,foo.x,foo.y,foo.z",
+            1,
+            "t.csv",
+            None
+        )
+        .is_err());
+        let mut row = vec!["s1".to_string(), "1".into(), "squat".into(), "0".into()];
+        row.extend((0..66).map(|i| i.to_string()));
+        let parsed = h.row(&row.join(","), 2, "t.csv").unwrap();
+        assert_eq!(parsed.sequence, "s1");
+        // waist.x is the second of the waist's three columns (z, x, y).
+        assert_eq!(parsed.positions[[0, 0]], 1.0);
+        assert_eq!(parsed.positions[[0, 2]], 0.0);
+        row[10] = "nan".into();
+        let error = h.row(&row.join(","), 3, "t.csv").unwrap_err().to_string();
+        assert!(error.contains("t.csv line 3 column 11"), "{error}");
+        assert!(h.row("s1,1,squat", 4, "t.csv").is_err());
+    }
 }

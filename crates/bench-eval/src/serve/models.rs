@@ -8,7 +8,7 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::{anyhow, bail, Context as _, Result};
+use anyhow::{bail, Context as _, Result};
 use clap::Args;
 use features::encode::{hip_relative, PoseScaling};
 use hierarchy::{ArchitectureConfig, Hierarchy, TrainingSequence};
@@ -18,7 +18,7 @@ use super::engine::Models;
 use super::replay::Recording;
 use super::ServeCmd;
 use crate::assess_cli::{load_model, run_assess_train, AssessTrainCmd};
-use crate::protocols::assessment::{load_ui_prmd, synthetic_data, AssessmentData};
+use crate::protocols::assessment::load_named as load_data;
 
 /// `bench-eval recognise-train`.
 #[derive(Debug, Clone, Args)]
@@ -58,20 +58,6 @@ pub struct RecogniseSummary {
     pub nodes: Vec<(String, usize)>,
     /// Seconds of training.
     pub seconds: f64,
-}
-
-fn load_data(dataset: &str, datasets: Option<&Path>, seed: u64) -> Result<AssessmentData> {
-    match dataset {
-        "ui-prmd" => {
-            let root = datasets
-                .map(Path::to_path_buf)
-                .or_else(datasets::dataset_root)
-                .ok_or_else(|| anyhow!("UI-PRMD: set SOM_DATASETS or pass --datasets"))?;
-            load_ui_prmd(&datasets::DatasetId::UiPrmd.dir(&root))
-        }
-        "synthetic" => synthetic_data(seed, 5),
-        other => bail!("--dataset: expected ui-prmd or synthetic, got '{other}'"),
-    }
 }
 
 /// The recogniser's architecture: the chapter's Architecture B (GWR pose and motion layers, a Gamma-GWR

@@ -117,6 +117,22 @@ pub fn load_ui_prmd(dir: &Path) -> Result<AssessmentData> {
     })
 }
 
+/// The data `assess-train` and `recognise-train` name: `ui-prmd` (below `datasets`, else `SOM_DATASETS`)
+/// or `synthetic` (seeded, five people).
+pub fn load_named(dataset: &str, datasets: Option<&Path>, seed: u64) -> Result<AssessmentData> {
+    match dataset {
+        "ui-prmd" => {
+            let root = datasets
+                .map(Path::to_path_buf)
+                .or_else(datasets::dataset_root)
+                .ok_or_else(|| anyhow::anyhow!("UI-PRMD: set SOM_DATASETS or pass --datasets"))?;
+            load_ui_prmd(&datasets::DatasetId::UiPrmd.dir(&root))
+        }
+        "synthetic" => synthetic_data(seed, 5),
+        other => anyhow::bail!("--dataset: expected ui-prmd or synthetic, got '{other}'"),
+    }
+}
+
 /// Synthetic substitute: squats and shoulder abductions, `subjects` people, 10 correct and 10 incorrect
 /// repetitions each (the mistakes in turn), UI-PRMD layout, 1 cm sensor noise.
 pub fn synthetic_data(seed: u64, subjects: usize) -> Result<AssessmentData> {
