@@ -187,6 +187,23 @@ pub(crate) fn check_frame(
     Ok(())
 }
 
+/// `frames` frames of `seq` evenly spaced in time, first to last (nearest frame; one frame: the first).
+pub fn resample(seq: &SkeletonSequence, frames: usize) -> Result<SkeletonSequence> {
+    let n = seq.frames();
+    let index: Vec<usize> = (0..frames)
+        .map(|i| {
+            if frames == 1 {
+                0
+            } else {
+                ((i as f64) * (n - 1) as f64 / (frames - 1) as f64).round() as usize
+            }
+        })
+        .collect();
+    let positions = seq.positions().select(Axis(0), &index);
+    let confidence = seq.confidence().map(|c| c.select(Axis(0), &index));
+    SkeletonSequence::new(seq.layout(), positions, confidence)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

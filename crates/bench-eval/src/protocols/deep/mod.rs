@@ -18,6 +18,7 @@ use std::time::Instant;
 
 use anyhow::{Context as _, Result};
 use features::silhouette::{render_silhouettes, to_unit, SilhouetteConfig};
+use features::skeleton::resample;
 use features::synth::{generate, Action, SynthConfig};
 use features::SkeletonSequence;
 use hierarchy::deep::pool::resize_area;
@@ -72,22 +73,6 @@ pub struct ClipSet {
     pub split: String,
     /// Real recordings (false: the synthetic generator).
     pub real: bool,
-}
-
-fn resample(seq: &SkeletonSequence, frames: usize) -> Result<SkeletonSequence> {
-    let n = seq.frames();
-    let index: Vec<usize> = (0..frames)
-        .map(|i| {
-            if frames == 1 {
-                0
-            } else {
-                ((i as f64) * (n - 1) as f64 / (frames - 1) as f64).round() as usize
-            }
-        })
-        .collect();
-    let positions = seq.positions().select(Axis(0), &index);
-    let confidence = seq.confidence().map(|c| c.select(Axis(0), &index));
-    Ok(SkeletonSequence::new(seq.layout(), positions, confidence)?)
 }
 
 /// CAD-60 clips (None when the folder is absent).
