@@ -41,7 +41,9 @@ fn rates(tested: &[Tested], k: usize) -> [f64; 4] {
 
 fn main() -> anyhow::Result<()> {
     let Some(root) = datasets::dataset_root() else {
-        anyhow::bail!("assess_cost needs the real UI-PRMD: set SOM_DATASETS to the datasets folder");
+        anyhow::bail!(
+            "assess_cost needs the real UI-PRMD: set SOM_DATASETS to the datasets folder"
+        );
     };
     let data = load_ui_prmd(&datasets::DatasetId::UiPrmd.dir(&root))?;
     let movements: Vec<u32> = std::env::args()
@@ -86,10 +88,23 @@ fn main() -> anyhow::Result<()> {
     let m3 = rates(&multi, 3);
     println!(
         "L1 {} INT {} NODES {}: single {:.0} s, multi {:.0} s",
-        params.layer1_epochs, params.integration_epochs, params.integration.gwr.max_nodes, t_single, t_multi
+        params.layer1_epochs,
+        params.integration_epochs,
+        params.integration.gwr.max_nodes,
+        t_single,
+        t_multi
     );
-    println!("single  f_Omega TPR {:.3} TNR {:.3}  f_b TPR {:.3} TNR {:.3}", s[0], s[1], s[2], s[3]);
-    println!("multi   f_Omega TPR {:.3} TNR {:.3}  f_b TPR {:.3} TNR {:.3}", m0[0], m0[1], m0[2], m0[3]);
-    println!("enrol 3 f_Omega TPR {:.3} TNR {:.3}  f_b TPR {:.3} TNR {:.3}", m3[0], m3[1], m3[2], m3[3]);
+    println!(
+        "single  f_Omega TPR {:.3} TNR {:.3}  f_b TPR {:.3} TNR {:.3}",
+        s[0], s[1], s[2], s[3]
+    );
+    println!(
+        "multi   f_Omega TPR {:.3} TNR {:.3}  f_b TPR {:.3} TNR {:.3}",
+        m0[0], m0[1], m0[2], m0[3]
+    );
+    println!(
+        "enrol 3 f_Omega TPR {:.3} TNR {:.3}  f_b TPR {:.3} TNR {:.3}",
+        m3[0], m3[1], m3[2], m3[3]
+    );
     Ok(())
 }
