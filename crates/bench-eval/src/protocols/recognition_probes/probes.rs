@@ -46,6 +46,8 @@ pub struct Acc {
 pub struct ProbeResult {
     /// The candidate's name.
     pub candidate: String,
+    /// The candidate's readout (`readout_neighbours`, `frame_window`), the decision row's.
+    pub readout: (usize, usize),
     /// The training persons, each left out in turn.
     pub persons: Vec<u32>,
     /// Per representation.
@@ -298,6 +300,10 @@ pub fn measure_probes(
     }
     Ok(ProbeResult {
         candidate: candidate.name.clone(),
+        readout: (
+            candidate.config.readout_neighbours,
+            candidate.config.frame_window,
+        ),
         persons,
         accs,
         decision,
@@ -330,7 +336,13 @@ pub fn report_probes(r: &ProbeResult) -> Result<(String, serde_json::Value)> {
         })
         .collect();
     rows.push(vec![
-        prose.text("decision", &[])?,
+        prose.text(
+            "decision",
+            &[
+                ("k", r.readout.0.to_string()),
+                ("w", r.readout.1.to_string()),
+            ],
+        )?,
         String::new(),
         String::new(),
         String::new(),
@@ -400,6 +412,7 @@ mod tests {
     fn the_probe_report_fills_its_text() {
         let r = ProbeResult {
             candidate: "c".into(),
+            readout: (3, 61),
             persons: vec![1, 2, 3],
             accs: vec![Acc {
                 name: "input: pose".into(),
@@ -426,5 +439,6 @@ mod tests {
             md.contains("| 100.0 (majority) / 50.0 (summed histograms) |"),
             "{md}"
         );
+        assert!(md.contains("its chosen readout, k 3 and w 61;"), "{md}");
     }
 }
