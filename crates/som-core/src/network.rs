@@ -113,16 +113,7 @@ pub trait GrowingNetwork {
         let mut row_buf = vec![0.0; data.ncols()];
         let mut out = Vec::with_capacity(data.nrows());
         for (r, row) in data.rows().into_iter().enumerate() {
-            let x = match row.as_slice() {
-                Some(s) => s,
-                None => {
-                    row_buf
-                        .iter_mut()
-                        .zip(row.iter())
-                        .for_each(|(d, s)| *d = *s);
-                    &row_buf
-                }
-            };
+            let x = contiguous(row, &mut row_buf);
             check_row(r, x, self.dim())?;
             out.push(self.infer(&mut state, x)?);
         }
@@ -141,6 +132,17 @@ pub trait GrowingNetwork {
     /// Predicted label of a node (argmax of its histogram).
     fn node_label(&self, node: usize) -> Option<u32> {
         self.labels().predict(node)
+    }
+}
+
+/// `row` as a slice: itself when its values are contiguous, else copied into `buf` (one row long).
+pub(crate) fn contiguous<'a>(row: ArrayView1<'a, f64>, buf: &'a mut [f64]) -> &'a [f64] {
+    match row.to_slice() {
+        Some(s) => s,
+        None => {
+            buf.iter_mut().zip(row.iter()).for_each(|(d, s)| *d = *s);
+            buf
+        }
     }
 }
 

@@ -6,7 +6,7 @@ use ndarray::ArrayView2;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{check_row, DataError};
-use crate::network::GrowingNetwork;
+use crate::network::{contiguous, GrowingNetwork};
 
 /// One training sequence: rows = consecutive samples, with optional per-row labels.
 #[derive(Debug, Clone, Copy)]
@@ -204,16 +204,7 @@ pub fn train_until<N: GrowingNetwork + ?Sized>(
                 net.reset_context();
             }
             for (r, row) in seq.data.rows().into_iter().enumerate() {
-                let x = match row.as_slice() {
-                    Some(s) => s,
-                    None => {
-                        row_buf
-                            .iter_mut()
-                            .zip(row.iter())
-                            .for_each(|(d, s)| *d = *s);
-                        &row_buf
-                    }
-                };
+                let x = contiguous(row, &mut row_buf);
                 let label = seq.labels.and_then(|l| l[r]);
                 let step = net.partial_fit(x, label)?;
                 qe += step.quantization_error;
@@ -320,16 +311,7 @@ fn frozen_error_until<N: GrowingNetwork + ?Sized>(
     for seq in sequences {
         let mut state = net.new_state();
         for (r, row) in seq.data.rows().into_iter().enumerate() {
-            let x = match row.as_slice() {
-                Some(s) => s,
-                None => {
-                    row_buf
-                        .iter_mut()
-                        .zip(row.iter())
-                        .for_each(|(d, s)| *d = *s);
-                    &row_buf
-                }
-            };
+            let x = contiguous(row, &mut row_buf);
             check_row(r, x, net.dim())?;
             total += net.infer(&mut state, x)?.quantization_error;
             count += 1;
