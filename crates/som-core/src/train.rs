@@ -196,6 +196,14 @@ pub fn train_until<N: GrowingNetwork + ?Sized>(
     let per_epoch = check_sequences(net.dim(), sequences)?;
     let mut report = TrainReport::default();
     let mut row_buf = vec![0.0; net.dim()];
+    let at = |epoch, samples, nodes| Progress {
+        epoch,
+        epochs: options.epochs,
+        samples,
+        samples_per_epoch: per_epoch,
+        nodes,
+        evaluated: None,
+    };
     for epoch in 1..=options.epochs {
         let (mut qe, mut act, mut hab, mut hab_n) = (0.0, 0.0, 0.0, 0usize);
         let (mut ins, mut rem, mut erem, mut done) = (0, 0, 0, 0);
@@ -218,15 +226,7 @@ pub fn train_until<N: GrowingNetwork + ?Sized>(
                 erem += step.removed_edges;
                 done += 1;
                 if done % PROGRESS_EVERY == 0
-                    && progress(Progress {
-                        epoch,
-                        epochs: options.epochs,
-                        samples: done,
-                        samples_per_epoch: per_epoch,
-                        nodes: net.node_count(),
-                        evaluated: None,
-                    })
-                    .is_break()
+                    && progress(at(epoch, done, net.node_count())).is_break()
                 {
                     return Ok(report);
                 }
@@ -236,18 +236,11 @@ pub fn train_until<N: GrowingNetwork + ?Sized>(
         erem += end.edges;
         rem += end.nodes;
         let quantization_error = if options.evaluate {
-            let at = Progress {
-                epoch,
-                epochs: options.epochs,
-                samples: done,
-                samples_per_epoch: per_epoch,
-                nodes: net.node_count(),
-                evaluated: None,
-            };
+            let here = at(epoch, done, net.node_count());
             match frozen_error_until(net, sequences, &mut |n| {
                 progress(Progress {
                     evaluated: Some(n),
-                    ..at
+                    ..here
                 })
             })? {
                 Some(e) => e,
@@ -270,16 +263,7 @@ pub fn train_until<N: GrowingNetwork + ?Sized>(
             edge_removals: erem,
         });
         report.samples += done as u64;
-        if progress(Progress {
-            epoch,
-            epochs: options.epochs,
-            samples: done,
-            samples_per_epoch: per_epoch,
-            nodes: net.node_count(),
-            evaluated: None,
-        })
-        .is_break()
-        {
+        if progress(at(epoch, done, net.node_count())).is_break() {
             return Ok(report);
         }
     }
