@@ -22,7 +22,7 @@ use serde::Serialize;
 use serde_json::json;
 
 use crate::protocols::recognition::{
-    base_a, base_b, candidate_sets, grid, prepare, select, subjects, Encoding, Prepared,
+    base_a, base_b, candidate_sets, grid, prepare, select, subjects, Encoding, LabelledSequence,
 };
 use crate::protocols::{heartbeat, Context};
 
@@ -138,7 +138,7 @@ pub fn run_fit(cmd: &FitCmd) -> Result<FitSummary> {
     if classes.len() < 2 {
         bail!("{source}: fit needs at least two classes, found {classes:?}");
     }
-    let all: Vec<&Prepared> = prepared.iter().collect();
+    let all: Vec<&LabelledSequence> = prepared.iter().collect();
     let persons = subjects(&all);
     if persons.len() < 2 {
         bail!(

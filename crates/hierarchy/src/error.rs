@@ -230,6 +230,9 @@ pub enum DataError {
         /// Number of classes.
         classes: usize,
     },
+    /// A model selection without a candidate, or only candidates without readouts.
+    #[error("model selection: an empty grid or a candidate without readouts")]
+    NoCandidates,
     /// The top layer saw no labelled frame.
     #[error("no labelled frame reached the top layer")]
     NoLabels,

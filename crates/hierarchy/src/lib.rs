@@ -27,6 +27,9 @@
 //!   majority of its decisions, and a stream's smoothed label the majority of its last `vote_window`
 //!   decisions. The first frames of a sequence warm the windows up and carry no label
 //!   ([`Hierarchy::warm_up`]).
+//! - **Model selection** ([`select`]): a grid of architecture variants and readouts scored by
+//!   leave-one-subject-out on training subjects only ([`metrics`]: macro precision, recall and F), the
+//!   best chosen; the same whatever the thread count.
 //! - **Persistence** ([`snapshot`]): one versioned MessagePack file, validated on load.
 //! - **Errors**: [`HierarchyError`], split into [`ConfigError`] (one variant per config rule),
 //!   [`DataError`], network errors and [`SnapshotError`]. No input makes the crate panic.
@@ -104,10 +107,12 @@ pub mod deep;
 pub mod error;
 pub mod incremental;
 pub mod labels;
+pub mod metrics;
 pub mod model;
 pub mod normalize;
 mod readout;
 pub mod scaling;
+pub mod select;
 pub mod snapshot;
 pub mod stream;
 pub mod vote;

@@ -719,3 +719,63 @@ fn torso_scaling_is_applied_by_the_model_at_every_entry() {
     .unwrap_err();
     assert!(err.to_string().contains("torso_scaling"), "{err}");
 }
+
+#[test]
+fn model_selection_leaves_one_subject_out_and_does_not_depend_on_the_thread_count() {
+    use hierarchy::select::{self, LabelledSequence};
+    let (names, seqs) = synthetic();
+    let labelled: Vec<LabelledSequence> = seqs
+        .iter()
+        .filter(|(s, _, _)| *s < 3)
+        .enumerate()
+        .map(|(i, (s, l, p))| LabelledSequence {
+            id: format!("seq{i}"),
+            subject: *s as u32,
+            label: *l,
+            poses: p.clone(),
+        })
+        .collect();
+    let refs: Vec<&LabelledSequence> = labelled.iter().collect();
+    assert_eq!(select::subjects(&refs), vec![0, 1, 2]);
+    let base = small(ArchitectureConfig::architecture_a());
+    let specs = ["preset".to_string(), "mirror".to_string()];
+    let grid = select::candidates(&base, &specs, true, 7).unwrap();
+    assert_eq!(grid.len(), 2);
+    assert!(!grid[0].mirror && grid[1].mirror);
+    assert_eq!(
+        grid[0].readouts[0],
+        (1, 1),
+        "the chapter's readout comes first"
+    );
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| select::select(&(), &grid, &names, &refs).unwrap())
+    };
+    let (one, two) = (run(1), run(2));
+    assert_eq!((one.candidate, one.readout), (two.candidate, two.readout));
+    for (a, b) in one.scores.iter().flatten().zip(two.scores.iter().flatten()) {
+        assert_eq!(a.f_frame.to_bits(), b.f_frame.to_bits());
+        assert_eq!(a.sequence_accuracy.to_bits(), b.sequence_accuracy.to_bits());
+    }
+    // The choice is the best mean validation F, and it beats chance on these five actions.
+    let best = one
+        .scores
+        .iter()
+        .flatten()
+        .map(|v| v.f_frame)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let r = grid[one.candidate]
+        .readouts
+        .iter()
+        .position(|&r| r == one.readout)
+        .unwrap();
+    assert_eq!(one.scores[one.candidate][r].f_frame, best);
+    assert!(best > 2.0 / names.len() as f64, "validation F {best}");
+    assert!(matches!(
+        select::select(&(), &[], &names, &refs),
+        Err(HierarchyError::Data(DataError::NoCandidates))
+    ));
+}

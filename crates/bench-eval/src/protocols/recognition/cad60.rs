@@ -1,6 +1,7 @@
 //! The CAD-60 new-person protocols (architectures A and B): the split, the grid, the results files.
 
 use super::*;
+use crate::metrics::ConfusionPicture;
 
 pub(super) fn pct(v: f64) -> String {
     format!("{:.1}", 100.0 * v)
@@ -56,7 +57,7 @@ pub(super) fn split_protocol(
     test_subjects: &[u32],
     lopo: bool,
 ) -> Result<SplitResult> {
-    let train: Vec<&Prepared> = data
+    let train: Vec<&LabelledSequence> = data
         .sequences
         .iter()
         .filter(|s| !test_subjects.contains(&s.subject))
@@ -71,7 +72,7 @@ pub(super) fn split_protocol(
         None => grid[0].clone(),
     };
     let candidate = &candidate;
-    let all: Vec<&Prepared> = data.sequences.iter().collect();
+    let all: Vec<&LabelledSequence> = data.sequences.iter().collect();
     // Job 0: the test split; then one job per person for leave-one-person-out.
     let mut jobs: Vec<Vec<u32>> = vec![test_subjects.to_vec()];
     if lopo {
@@ -82,19 +83,19 @@ pub(super) fn split_protocol(
         jobs.len(),
     );
     let mut evals = try_parallel_map(&jobs, &|held: &Vec<u32>| {
-        let tr: Vec<&Prepared> = all
+        let tr: Vec<&LabelledSequence> = all
             .iter()
             .copied()
             .filter(|x| !held.contains(&x.subject))
             .collect();
-        let te: Vec<&Prepared> = all
+        let te: Vec<&LabelledSequence> = all
             .iter()
             .copied()
             .filter(|x| held.contains(&x.subject))
             .collect();
         let e = evaluate_candidate(candidate, &data.classes, &tr, &te);
         ctx.advance();
-        e
+        Ok(e?)
     })?;
     let test_eval = evals.remove(0);
     ctx.say(format!(
@@ -345,7 +346,7 @@ pub(super) fn new_person(
     let started = Instant::now();
     if std::env::var_os("SOM_RECOG_VALIDATE_ONLY").is_some() {
         // Exploration: the validation scores only, no test person.
-        let train: Vec<&Prepared> = data
+        let train: Vec<&LabelledSequence> = data
             .sequences
             .iter()
             .filter(|s| s.subject != test_subject)
@@ -446,12 +447,12 @@ pub(super) fn new_person(
         ],
     ];
     let mut rows = rows;
-    let split_train: Vec<&Prepared> = data
+    let split_train: Vec<&LabelledSequence> = data
         .sequences
         .iter()
         .filter(|s| s.subject != test_subject)
         .collect();
-    let split_test: Vec<&Prepared> = data
+    let split_test: Vec<&LabelledSequence> = data
         .sequences
         .iter()
         .filter(|s| s.subject == test_subject)

@@ -80,7 +80,7 @@ pub struct LocationTask {
     /// Its activities.
     pub classes: Vec<String>,
     /// Its recordings (labels are indices into `classes`).
-    pub sequences: Vec<Prepared>,
+    pub sequences: Vec<LabelledSequence>,
 }
 
 /// Builds each location's task from `data` by activity name; an activity a location lists that is not
@@ -101,12 +101,12 @@ pub fn location_tasks(data: &Data, locations: &[(&str, &[&str])]) -> Result<Vec<
             }
             map.push(c as u32);
         }
-        let sequences: Vec<Prepared> = data
+        let sequences: Vec<LabelledSequence> = data
             .sequences
             .iter()
             .filter_map(|s| {
                 let label = map.iter().position(|&c| c == s.label)? as u32;
-                Some(Prepared {
+                Some(LabelledSequence {
                     id: s.id.clone(),
                     subject: s.subject,
                     label,
@@ -192,12 +192,12 @@ pub fn location_fold(
     task: &LocationTask,
     test_person: u32,
 ) -> Result<FoldScores> {
-    let train: Vec<&Prepared> = task
+    let train: Vec<&LabelledSequence> = task
         .sequences
         .iter()
         .filter(|s| s.subject != test_person)
         .collect();
-    let test: Vec<&Prepared> = task
+    let test: Vec<&LabelledSequence> = task
         .sequences
         .iter()
         .filter(|s| s.subject == test_person)
@@ -283,7 +283,7 @@ pub fn run_cad60_locations(ctx: &Context) -> Result<Outcome> {
         .filter(|&p| p != split_test)
         .collect();
     let grid = grid(&base_a(ctx), ctx.quick, ctx.seed)?;
-    let chooser_train: Vec<&Prepared> = data
+    let chooser_train: Vec<&LabelledSequence> = data
         .sequences
         .iter()
         .filter(|s| s.subject != split_test)
@@ -527,7 +527,7 @@ mod tests {
             sequences: labels
                 .iter()
                 .enumerate()
-                .map(|(i, &(subject, label))| Prepared {
+                .map(|(i, &(subject, label))| LabelledSequence {
                     id: format!("r{i}"),
                     subject,
                     label,

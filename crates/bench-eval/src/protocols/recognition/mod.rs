@@ -57,12 +57,12 @@ use features::body_model::skeleton_body_model;
 use features::missing::{fill_missing, RECOGNITION};
 use features::synth::{generate, Action, SynthConfig};
 use features::{Layout, SkeletonSequence};
-use hierarchy::{ArchitectureConfig, Hierarchy, TrainingSequence};
+use hierarchy::ArchitectureConfig;
 use ndarray::Array2;
 use serde_json::json;
 
 use super::{markdown_table, try_parallel_map, Context, Outcome, SummaryRow};
-use crate::metrics::{ConfusionMatrix, Metrics};
+use crate::metrics::Metrics;
 use datasets::{self, Sequence};
 
 mod cad60;
@@ -107,26 +107,13 @@ impl Encoding {
     }
 }
 
-/// One prepared sequence.
-#[derive(Debug, Clone)]
-pub struct Prepared {
-    /// Sequence id.
-    pub id: String,
-    /// Person.
-    pub subject: u32,
-    /// Class id.
-    pub label: u32,
-    /// Raw poses, one frame a row.
-    pub poses: Array2<f64>,
-}
-
 /// A prepared data set.
 #[derive(Debug, Clone)]
 pub struct Data {
     /// Class names.
     pub classes: Vec<String>,
     /// Sequences.
-    pub sequences: Vec<Prepared>,
+    pub sequences: Vec<LabelledSequence>,
     /// "CAD-60 (real)" or "synthetic ...".
     pub source: String,
     /// True for real data.
@@ -148,7 +135,7 @@ pub fn prepare(
     sequences: &[Sequence],
     encoding: Encoding,
     keep: &dyn Fn(&str) -> bool,
-) -> Result<(Vec<String>, Vec<Prepared>)> {
+) -> Result<(Vec<String>, Vec<LabelledSequence>)> {
     let mut classes: Vec<String> = sequences
         .iter()
         .filter_map(|s| s.label.clone())
@@ -163,7 +150,7 @@ pub fn prepare(
         };
         let skeleton = s.skeleton().with_context(|| format!("sequence {}", s.id))?;
         let poses = encode(&skeleton, encoding).with_context(|| format!("sequence {}", s.id))?;
-        out.push(Prepared {
+        out.push(LabelledSequence {
             id: s.id.clone(),
             subject: s.subject,
             label: classes.iter().position(|c| c == label).expect("class") as u32,
@@ -195,7 +182,7 @@ pub(super) fn synthetic(
     let mut sequences = Vec::new();
     for (i, s) in generate(&config)?.into_iter().enumerate() {
         let label = classes.iter().position(|c| *c == s.action).expect("class") as u32;
-        sequences.push(Prepared {
+        sequences.push(LabelledSequence {
             id: format!("synthetic-{i}"),
             subject: s.subject as u32 + 1,
             label,
@@ -258,7 +245,7 @@ pub(super) fn synthetic_task(
     first_subject: u32,
     max_nodes: usize,
     seed: u64,
-) -> (Vec<String>, Vec<Prepared>, ArchitectureConfig) {
+) -> (Vec<String>, Vec<LabelledSequence>, ArchitectureConfig) {
     use features::encode::{hip_relative, PoseScaling};
     let config = SynthConfig {
         subjects: 3,
@@ -276,7 +263,7 @@ pub(super) fn synthetic_task(
         .expect("the synthetic generator")
         .into_iter()
         .enumerate()
-        .map(|(i, s)| Prepared {
+        .map(|(i, s)| LabelledSequence {
             id: format!("s{i}"),
             subject: s.subject as u32 + first_subject,
             label: classes
@@ -378,7 +365,7 @@ mod tests {
     }
 
     /// Synthetic prepared sequences: 3 subjects, 2 repetitions of 3 actions, and a small architecture A.
-    fn small_task() -> (Vec<String>, Vec<Prepared>, ArchitectureConfig) {
+    fn small_task() -> (Vec<String>, Vec<LabelledSequence>, ArchitectureConfig) {
         synthetic_task(&[Action::ALL[0], Action::ALL[1], Action::ALL[2]], 0, 80, 2)
     }
 
@@ -386,8 +373,8 @@ mod tests {
     fn readouts_scored_in_one_training_equal_a_config_with_that_readout_and_select_takes_the_best()
     {
         let (classes, seqs, arch) = small_task();
-        let train: Vec<&Prepared> = seqs.iter().filter(|s| s.subject != 2).collect();
-        let test: Vec<&Prepared> = seqs.iter().filter(|s| s.subject == 2).collect();
+        let train: Vec<&LabelledSequence> = seqs.iter().filter(|s| s.subject != 2).collect();
+        let test: Vec<&LabelledSequence> = seqs.iter().filter(|s| s.subject == 2).collect();
         let readouts = [(1, 1), (3, 5), (1, 15)];
         let all = evaluate_readouts(&arch, &classes, &train, &test, &readouts).unwrap();
         assert_eq!(all.len(), 3);
@@ -436,12 +423,12 @@ mod tests {
         );
         // The scores are those of the folds: subject 0 left out, trained on subject 1 (and back).
         let fold = |held: u32| {
-            let tr: Vec<&Prepared> = train
+            let tr: Vec<&LabelledSequence> = train
                 .iter()
                 .copied()
                 .filter(|s| s.subject != held)
                 .collect();
-            let te: Vec<&Prepared> = train
+            let te: Vec<&LabelledSequence> = train
                 .iter()
                 .copied()
                 .filter(|s| s.subject == held)

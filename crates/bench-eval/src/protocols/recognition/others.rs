@@ -24,14 +24,14 @@ pub fn run_gwr_vs_gng(ctx: &Context) -> Result<Outcome> {
             source = data.source.clone();
             real = data.real;
         }
-        let all: Vec<&Prepared> = data.sequences.iter().collect();
+        let all: Vec<&LabelledSequence> = data.sequences.iter().collect();
         let test_subject = *subjects(&all).last().unwrap_or(&4);
-        let train: Vec<&Prepared> = all
+        let train: Vec<&LabelledSequence> = all
             .iter()
             .copied()
             .filter(|s| s.subject != test_subject)
             .collect();
-        let test: Vec<&Prepared> = all
+        let test: Vec<&LabelledSequence> = all
             .iter()
             .copied()
             .filter(|s| s.subject == test_subject)
@@ -133,13 +133,13 @@ pub(super) fn cross_subject(
     let encoding = Encoding::Joints;
     let mut text = header(ctx, id, title, &data, encoding);
     text.push_str(extra);
-    let all: Vec<&Prepared> = data.sequences.iter().collect();
-    let train: Vec<&Prepared> = all
+    let all: Vec<&LabelledSequence> = data.sequences.iter().collect();
+    let train: Vec<&LabelledSequence> = all
         .iter()
         .copied()
         .filter(|s| !test_subjects(s.subject))
         .collect();
-    let test: Vec<&Prepared> = all
+    let test: Vec<&LabelledSequence> = all
         .iter()
         .copied()
         .filter(|s| test_subjects(s.subject))

@@ -29,7 +29,7 @@ use ndarray::Array2;
 use ndarray16 as nd16;
 
 use super::prose::Prose;
-use super::recognition::{subjects, Prepared};
+use super::recognition::{subjects, LabelledSequence};
 use super::try_parallel_map as parallel_map;
 use crate::metrics::{ConfusionMatrix, Metrics};
 
@@ -122,8 +122,8 @@ pub fn knn_classify(
 /// every `train_step`-th frame of each training sequence; every test frame is classified.
 pub fn frame_knn(
     classes: &[String],
-    train: &[&Prepared],
-    test: &[&Prepared],
+    train: &[&LabelledSequence],
+    test: &[&LabelledSequence],
     train_step: usize,
 ) -> Result<(ConfusionMatrix, ConfusionMatrix)> {
     let d = train.first().map_or(0, |s| s.poses.ncols());
@@ -182,11 +182,11 @@ pub fn sequence_features(poses: &Array2<f64>) -> Vec<f64> {
 
 fn logistic_predict(
     classes: usize,
-    train: &[&Prepared],
-    test: &[&Prepared],
+    train: &[&LabelledSequence],
+    test: &[&LabelledSequence],
     alpha: f64,
 ) -> Result<Vec<u32>> {
-    let feats = |s: &[&Prepared]| -> Result<Array2<f64>> {
+    let feats = |s: &[&LabelledSequence]| -> Result<Array2<f64>> {
         let rows: Vec<Vec<f64>> = s.iter().map(|p| sequence_features(&p.poses)).collect();
         let d = rows.first().map_or(0, Vec::len);
         Ok(Array2::from_shape_vec(
@@ -227,8 +227,8 @@ fn logistic_predict(
 /// Returns the test confusion, the chosen alpha and the validation accuracy per alpha.
 pub fn sequence_linear(
     classes: &[String],
-    train: &[&Prepared],
-    test: &[&Prepared],
+    train: &[&LabelledSequence],
+    test: &[&LabelledSequence],
 ) -> Result<(ConfusionMatrix, f64, Vec<f64>)> {
     let persons = subjects(train);
     let mut scores = Vec::new();
@@ -236,8 +236,10 @@ pub fn sequence_linear(
         let mut acc = 0.0;
         let mut folds = 0.0;
         for &p in &persons {
-            let tr: Vec<&Prepared> = train.iter().copied().filter(|s| s.subject != p).collect();
-            let te: Vec<&Prepared> = train.iter().copied().filter(|s| s.subject == p).collect();
+            let tr: Vec<&LabelledSequence> =
+                train.iter().copied().filter(|s| s.subject != p).collect();
+            let te: Vec<&LabelledSequence> =
+                train.iter().copied().filter(|s| s.subject == p).collect();
             if tr.is_empty() || te.is_empty() {
                 continue;
             }
@@ -279,8 +281,8 @@ pub struct Baselines {
 pub fn measure_baselines(
     ctx: &crate::protocols::Context,
     classes: &[String],
-    train: &[&Prepared],
-    test: &[&Prepared],
+    train: &[&LabelledSequence],
+    test: &[&LabelledSequence],
 ) -> Result<Baselines> {
     ctx.stage(
         format!(
@@ -361,8 +363,8 @@ pub fn report_baselines(b: &Baselines) -> Result<(Vec<Vec<String>>, String, serd
 pub fn baseline_rows(
     ctx: &crate::protocols::Context,
     classes: &[String],
-    train: &[&Prepared],
-    test: &[&Prepared],
+    train: &[&LabelledSequence],
+    test: &[&LabelledSequence],
 ) -> Result<(Vec<Vec<String>>, String, serde_json::Value)> {
     report_baselines(&measure_baselines(ctx, classes, train, test)?)
 }

@@ -9,7 +9,7 @@ use som_core::GrowingNetwork;
 use super::{knn_classify, pct, prose, K};
 use crate::metrics::ConfusionMatrix;
 use crate::protocols::markdown_table;
-use crate::protocols::recognition::{candidate_sets, subjects, Candidate, Prepared};
+use crate::protocols::recognition::{candidate_sets, subjects, Candidate, LabelledSequence};
 
 /// One representation's features of the probed frames: train rows and test rows.
 struct Rep {
@@ -71,7 +71,7 @@ pub const PROBE_TEST_STEP: usize = 4;
 pub fn probes(
     candidate: &Candidate,
     classes: &[String],
-    train: &[&Prepared],
+    train: &[&LabelledSequence],
 ) -> Result<(String, serde_json::Value)> {
     report_probes(&measure_probes(candidate, classes, train)?)
 }
@@ -80,7 +80,7 @@ pub fn probes(
 pub fn measure_probes(
     candidate: &Candidate,
     classes: &[String],
-    train: &[&Prepared],
+    train: &[&LabelledSequence],
 ) -> Result<ProbeResult> {
     let persons = subjects(train);
     let nc = classes.len();
@@ -89,9 +89,10 @@ pub fn measure_probes(
     let mut purity = 0.0;
     let mut folds: f64 = 0.0;
     for &p in &persons {
-        let inner_train: Vec<&Prepared> =
+        let inner_train: Vec<&LabelledSequence> =
             train.iter().copied().filter(|s| s.subject != p).collect();
-        let inner_test: Vec<&Prepared> = train.iter().copied().filter(|s| s.subject == p).collect();
+        let inner_test: Vec<&LabelledSequence> =
+            train.iter().copied().filter(|s| s.subject == p).collect();
         let (tr, te) = candidate_sets(candidate, &inner_train, &inner_test);
         let seqs: Vec<TrainingSequence> = tr
             .iter()
@@ -152,7 +153,7 @@ pub fn measure_probes(
         let mut hier_frame = ConfusionMatrix::new(classes);
         let mut hier_seq = [ConfusionMatrix::new(classes), ConfusionMatrix::new(classes)];
         let mut fill =
-            |s: &Prepared, is_train: bool, si: usize, reps: &mut Vec<Rep>| -> Result<()> {
+            |s: &LabelledSequence, is_train: bool, si: usize, reps: &mut Vec<Rep>| -> Result<()> {
                 let pred = model.predict_sequence(s.poses.view())?;
                 let n = s.poses.nrows();
                 if is_train {

@@ -1,0 +1,437 @@
+//! Model selection for the hierarchies: train on some labelled sequences and test on others
+//! ([`evaluate`], [`evaluate_readouts`]), a grid of architecture variants ([`candidates`], [`variant`])
+//! with their readouts ([`readout_grid`]), and the choice among them by leave-one-subject-out over
+//! training sequences only ([`select`]). The recognition protocols of `bench-eval` and its `fit` command
+//! use it; so can anyone with labelled skeleton sequences of several people.
+//!
+//! Folds and candidates train in parallel on rayon's pool (`RAYON_NUM_THREADS`); training is
+//! deterministic and the results are gathered in order, so the choice does not depend on the thread
+//! count.
+
+use std::time::Instant;
+
+use features::encode::mirrored;
+use ndarray::Array2;
+use rayon::prelude::*;
+use serde_json::json;
+
+use crate::config::variant::{variant, with_subsample};
+use crate::metrics::ConfusionMatrix;
+use crate::{
+    ArchitectureConfig, ConfigError, DataError, Hierarchy, Result, SlidingVote, TrainingSequence,
+};
+
+/// One labelled sequence of one person, as the model selection uses it.
+#[derive(Debug, Clone)]
+pub struct LabelledSequence {
+    /// Sequence id.
+    pub id: String,
+    /// Person.
+    pub subject: u32,
+    /// Class id.
+    pub label: u32,
+    /// Raw poses, one frame a row.
+    pub poses: Array2<f64>,
+}
+
+/// Where [`select`] reports its progress (every method may be called from worker threads); `()` reports
+/// nothing.
+pub trait SelectionProgress: Sync {
+    /// The step under way and its number of units.
+    fn stage(&self, _what: &str, _total: usize) {}
+    /// A line of progress text.
+    fn say(&self, _line: String) {}
+    /// One unit of the current stage is done.
+    fn advance(&self) {}
+}
+
+impl SelectionProgress for () {}
+
+/// Frames of the sliding-window majority reported beside the per-frame and per-sequence measures: 45
+/// frames, 3 s of CAD-60 at 15 fps (fixed in advance, not tuned). For a decision interval of n frames the
+/// window holds `WINDOW_FRAMES / n` decisions.
+pub const WINDOW_FRAMES: usize = 45;
+
+/// The result of training on some sequences and testing on others.
+#[derive(Debug, Clone)]
+pub struct Evaluation {
+    /// Per decision (architecture A: per frame).
+    pub confusion: ConfusionMatrix,
+    /// Per decision, the majority of the last [`WINDOW_FRAMES`] frames' decisions (a live stream's
+    /// smoothed label; fewer at the start of a sequence).
+    pub window_confusion: ConfusionMatrix,
+    /// Per sequence (majority of decisions).
+    pub sequence_confusion: ConfusionMatrix,
+    /// Seconds training.
+    pub train_seconds: f64,
+    /// Frames trained on.
+    pub train_frames: usize,
+    /// Node counts per layer.
+    pub nodes: Vec<(String, usize)>,
+}
+
+/// At every decision, the majority of the last `w` decisions (ties to the lowest id; None entries do not
+/// vote): the streaming vote of the hierarchy ([`SlidingVote`]) over a whole list.
+pub fn sliding_majority(labels: &[Option<u32>], w: usize, classes: usize) -> Vec<Option<u32>> {
+    let mut vote = SlidingVote::new(w, classes);
+    labels.iter().map(|&l| vote.push(l)).collect()
+}
+
+/// The training and test sequences a candidate sees: mirrored training copies added when it asks
+/// ([`Candidate::mirror`]). (Its torso scaling is the architecture's own,
+/// [`ArchitectureConfig::torso_scaling`], applied by the hierarchy.)
+pub fn candidate_sets(
+    candidate: &Candidate,
+    train: &[&LabelledSequence],
+    test: &[&LabelledSequence],
+) -> (Vec<LabelledSequence>, Vec<LabelledSequence>) {
+    let mut tr: Vec<LabelledSequence> = train.iter().map(|s| (*s).clone()).collect();
+    if candidate.mirror {
+        let copies: Vec<LabelledSequence> = tr
+            .iter()
+            .map(|s| LabelledSequence {
+                id: format!("{}-mirrored", s.id),
+                subject: s.subject,
+                label: s.label,
+                poses: mirrored(&s.poses),
+            })
+            .collect();
+        tr.extend(copies);
+    }
+    let te: Vec<LabelledSequence> = test.iter().map(|s| (*s).clone()).collect();
+    (tr, te)
+}
+
+/// [`evaluate`] with the candidate's pose scaling and training augmentation.
+pub fn evaluate_candidate(
+    candidate: &Candidate,
+    classes: &[String],
+    train: &[&LabelledSequence],
+    test: &[&LabelledSequence],
+) -> Result<Evaluation> {
+    let readout = (
+        candidate.config.readout_neighbours,
+        candidate.config.frame_window,
+    );
+    let mut e = evaluate_candidate_readouts(candidate, classes, train, test, &[readout])?;
+    Ok(e.pop().expect("one readout"))
+}
+
+/// [`evaluate_readouts`] with the candidate's pose scaling and training augmentation.
+pub fn evaluate_candidate_readouts(
+    candidate: &Candidate,
+    classes: &[String],
+    train: &[&LabelledSequence],
+    test: &[&LabelledSequence],
+    readouts: &[(usize, usize)],
+) -> Result<Vec<Evaluation>> {
+    if !candidate.mirror {
+        return evaluate_readouts(&candidate.config, classes, train, test, readouts);
+    }
+    let (tr, te) = candidate_sets(candidate, train, test);
+    evaluate_readouts(
+        &candidate.config,
+        classes,
+        &tr.iter().collect::<Vec<_>>(),
+        &te.iter().collect::<Vec<_>>(),
+        readouts,
+    )
+}
+
+/// Trains `config` on `train` and tests on `test` (with the config's own readout).
+pub fn evaluate(
+    config: &ArchitectureConfig,
+    classes: &[String],
+    train: &[&LabelledSequence],
+    test: &[&LabelledSequence],
+) -> Result<Evaluation> {
+    let readout = (config.readout_neighbours, config.frame_window);
+    let mut e = evaluate_readouts(config, classes, train, test, &[readout])?;
+    Ok(e.pop().expect("one readout"))
+}
+
+/// Trains `config` on `train` once and tests on `test` with each readout `(readout_neighbours,
+/// frame_window)` ([`Hierarchy::predict_sequence_readouts`]: the layers run once a sequence), one
+/// evaluation a readout, in order.
+pub fn evaluate_readouts(
+    config: &ArchitectureConfig,
+    classes: &[String],
+    train: &[&LabelledSequence],
+    test: &[&LabelledSequence],
+    readouts: &[(usize, usize)],
+) -> Result<Vec<Evaluation>> {
+    let seqs: Vec<TrainingSequence> = train
+        .iter()
+        .map(|s| TrainingSequence::labelled(s.poses.view(), s.label))
+        .collect();
+    let started = Instant::now();
+    let (model, report) = Hierarchy::train(config, classes, &seqs, &mut |_| {})?;
+    let train_seconds = started.elapsed().as_secs_f64();
+    let nodes: Vec<(String, usize)> = report
+        .layers
+        .iter()
+        .map(|l| (l.name.clone(), l.nodes))
+        .collect();
+    let mut out: Vec<Evaluation> = readouts
+        .iter()
+        .map(|_| Evaluation {
+            confusion: ConfusionMatrix::new(classes),
+            window_confusion: ConfusionMatrix::new(classes),
+            sequence_confusion: ConfusionMatrix::new(classes),
+            train_seconds,
+            train_frames: report.frames,
+            nodes: nodes.clone(),
+        })
+        .collect();
+    let w = (WINDOW_FRAMES / config.decision_interval.max(1)).max(1);
+    for s in test {
+        let predictions = model.predict_sequence_readouts(s.poses.view(), readouts)?;
+        for (e, p) in out.iter_mut().zip(predictions) {
+            let labels: Vec<Option<u32>> = p.decisions.iter().map(|d| d.label).collect();
+            for &l in &labels {
+                e.confusion.add(s.label, l);
+            }
+            for l in sliding_majority(&labels, w, classes.len()) {
+                e.window_confusion.add(s.label, l);
+            }
+            e.sequence_confusion.add(s.label, p.label);
+        }
+    }
+    Ok(out)
+}
+
+/// The distinct subjects of `seqs`, in increasing order.
+pub fn subjects(seqs: &[&LabelledSequence]) -> Vec<u32> {
+    let mut s: Vec<u32> = seqs.iter().map(|p| p.subject).collect();
+    s.sort();
+    s.dedup();
+    s
+}
+
+/// A named architecture variant of a grid.
+#[derive(Debug, Clone)]
+pub struct Candidate {
+    /// The spec it was built from (see [`variant`]).
+    pub name: String,
+    /// The architecture.
+    pub config: ArchitectureConfig,
+    /// Train also on left-right mirrored copies of the training sequences (see [`mirrored`]).
+    pub mirror: bool,
+    /// The readouts `(readout_neighbours, frame_window)` scored with it ([`readout_grid`]; the chapter's
+    /// (1, 1) first). They need no retraining: one training a fold scores them all.
+    pub readouts: Vec<(usize, usize)>,
+}
+
+impl Candidate {
+    /// The candidate with readout `(k, w)` in its architecture (and its name).
+    pub fn with_readout(&self, (k, w): (usize, usize)) -> Candidate {
+        let mut c = self.clone();
+        c.config.readout_neighbours = k;
+        c.config.frame_window = w;
+        c.readouts = vec![(k, w)];
+        c
+    }
+}
+
+/// The nearest top nodes k of the readout grid ([`ArchitectureConfig::readout_neighbours`]).
+pub const READOUT_NEIGHBOURS: [usize; 4] = [1, 3, 5, 9];
+
+/// The frame windows w of the readout grid ([`ArchitectureConfig::frame_window`]): 1 frame,
+/// and about 1/3, 1, 2, 4 and 8 s at CAD-60's 15 fps. A longer window steadies the label over a long
+/// activity and makes it slower to follow a change of activity (the new label wins after about w/2
+/// frames); the model selection weighs the two on the training persons.
+pub const FRAME_WINDOWS: [usize; 6] = [1, 5, 15, 31, 61, 121];
+
+/// The readouts scored for `config`: [`READOUT_NEIGHBOURS`] x [`FRAME_WINDOWS`] (quick: {1, 3} x {1, 5}),
+/// (1, 1) first, w varying fastest; k > 1 only over a top network without temporal context (the config's
+/// own rule: a Gamma-GWR top keeps k = 1).
+pub fn readout_grid(config: &ArchitectureConfig, quick: bool) -> Vec<(usize, usize)> {
+    let (ks, ws): (&[usize], &[usize]) = if quick {
+        (&[1, 3], &[1, 5])
+    } else {
+        (&READOUT_NEIGHBOURS, &FRAME_WINDOWS)
+    };
+    let mut out = Vec::new();
+    for &k in ks {
+        for &w in ws {
+            let mut c = config.clone();
+            c.readout_neighbours = k;
+            c.frame_window = w;
+            if c.validate().is_ok() {
+                out.push((k, w));
+            }
+        }
+    }
+    out
+}
+
+/// Validation scores of one candidate: means over the leave-one-training-person-out folds.
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+pub struct Validation {
+    /// Macro F per decision (the selection criterion).
+    pub f_frame: f64,
+    /// Macro F of the sliding-window majority.
+    pub f_window: f64,
+    /// Sequence accuracy (majority of a sequence's decisions).
+    pub sequence_accuracy: f64,
+}
+
+/// What [`select`] chose and measured.
+#[derive(Debug, Clone)]
+pub struct Selection {
+    /// The chosen candidate's index in the grid.
+    pub candidate: usize,
+    /// The chosen readout `(readout_neighbours, frame_window)`.
+    pub readout: (usize, usize),
+    /// Per candidate, per readout of its [`Candidate::readouts`] (in order), the validation scores.
+    pub scores: Vec<Vec<Validation>>,
+}
+
+impl Selection {
+    /// The chosen candidate with the chosen readout in its architecture.
+    pub fn chosen(&self, grid: &[Candidate]) -> Candidate {
+        grid[self.candidate].with_readout(self.readout)
+    }
+
+    /// The scores as JSON: per candidate its name and, per readout, k, w and the scores.
+    pub fn to_json(&self, grid: &[Candidate]) -> serde_json::Value {
+        serde_json::Value::Array(
+            grid.iter()
+                .zip(&self.scores)
+                .map(|(c, sc)| {
+                    json!({"candidate": c.name, "readouts": c.readouts.iter().zip(sc).map(|(&(k, w), v)| {
+                        json!({"readout_neighbours": k, "frame_window": w, "f_frame": v.f_frame,
+                            "f_window": v.f_window, "sequence_accuracy": v.sequence_accuracy})
+                    }).collect::<Vec<_>>()})
+                })
+                .collect(),
+        )
+    }
+}
+
+/// Scores each candidate with each of its readouts by leave-one-person-out over the training sequences
+/// (mean macro F per decision; one training a candidate and fold scores all its readouts); the choice is
+/// the best (candidate, readout) pair, ties to the first candidate, then the first readout (the chapter's
+/// (1, 1)).
+pub fn select(
+    progress: &dyn SelectionProgress,
+    grid: &[Candidate],
+    classes: &[String],
+    train: &[&LabelledSequence],
+) -> Result<Selection> {
+    let persons = subjects(train);
+    let jobs: Vec<(usize, u32)> = (0..grid.len())
+        .flat_map(|c| persons.iter().map(move |&p| (c, p)))
+        .collect();
+    progress.stage(
+        "validation folds (candidates x training persons left out)",
+        jobs.len(),
+    );
+    let folds: Vec<Vec<Evaluation>> = jobs
+        .par_iter()
+        .map(|&(c, p)| {
+            let inner_train: Vec<&LabelledSequence> =
+                train.iter().copied().filter(|s| s.subject != p).collect();
+            let inner_test: Vec<&LabelledSequence> =
+                train.iter().copied().filter(|s| s.subject == p).collect();
+            let e = evaluate_candidate_readouts(
+                &grid[c],
+                classes,
+                &inner_train,
+                &inner_test,
+                &grid[c].readouts,
+            )?;
+            let best = e
+                .iter()
+                .map(|e| e.confusion.metrics().f_score)
+                .fold(f64::NEG_INFINITY, f64::max);
+            progress.say(format!(
+                "  {} without person {p}: F {:.3} (readout {:?}), best readout F {best:.3}",
+                grid[c].name,
+                e[0].confusion.metrics().f_score,
+                grid[c].readouts[0],
+            ));
+            progress.advance();
+            Ok(e)
+        })
+        .collect::<Result<_>>()?;
+    let n = persons.len().max(1) as f64;
+    let mut scores = Vec::new();
+    let mut best: Option<(usize, usize, f64)> = None;
+    for (c, Candidate { name, readouts, .. }) in grid.iter().enumerate() {
+        let mut per_readout = Vec::with_capacity(readouts.len());
+        for (r, &(k, w)) in readouts.iter().enumerate() {
+            let mut v = Validation {
+                f_frame: 0.0,
+                f_window: 0.0,
+                sequence_accuracy: 0.0,
+            };
+            for (_, e) in jobs.iter().zip(&folds).filter(|((jc, _), _)| *jc == c) {
+                let e = &e[r];
+                v.f_frame += e.confusion.metrics().f_score / n;
+                v.f_window += e.window_confusion.metrics().f_score / n;
+                v.sequence_accuracy += e.sequence_confusion.metrics().accuracy / n;
+            }
+            progress.say(format!(
+                "validation {name}, readout k {k} w {w}: mean F per frame {:.3}, per window {:.3}, \
+                 sequence accuracy {:.3}",
+                v.f_frame, v.f_window, v.sequence_accuracy
+            ));
+            if best.is_none_or(|(_, _, f)| v.f_frame > f) {
+                best = Some((c, r, v.f_frame));
+            }
+            per_readout.push(v);
+        }
+        scores.push(per_readout);
+    }
+    let (candidate, r, _) = best.ok_or(DataError::NoCandidates)?;
+    Ok(Selection {
+        candidate,
+        readout: grid[candidate].readouts[r],
+        scores,
+    })
+}
+
+/// The default candidates of the model selection (bench-eval's `SOM_RECOG_GRID`, `;`-separated specs,
+/// replaces them for exploration).
+///
+/// Exploration (all by leave-one-training-person-out, mean macro F per frame, seed 7; the history is in
+/// `docs/notes/cad60-new-person-exploration.md`) found torso scaling, mirrored training copies, online
+/// labelling, higher node caps and lower distance thresholds (more nodes) to help together (rounds 1-5);
+/// the per-layer probes then showed the motion stream carrying almost nothing (min-max scaling let
+/// tracking glitches set its range; one-frame differences are mostly jitter), so rounds 6-7 added
+/// percentile scaling (`robust`), motion over 5 frames (`lag5`), summed histograms for the sequence label
+/// (`hist`) and a lower STS weight on the motion inputs (`mw=0.5`). The default grid keeps the round-5
+/// choice and the two best of rounds 6-7, so the protocol chooses among them itself.
+pub const DEFAULT_GRID: &[&str] = &[
+    "torso+online+mirror+cap2+d0.8",
+    "torso+online+mirror+cap2+d0.8+robust+lag5+hist",
+    "torso+online+mirror+cap2+d0.8+robust+lag5+hist+mw=0.5",
+];
+
+/// The candidates of a grid for architecture A (or B): the preset `base` (layer 1 trained on every 4th
+/// frame, higher layers on every 2nd, the `seed`) with each spec's changes ([`variant`]; `+mirror` adds
+/// mirrored training copies), each with its readouts ([`readout_grid`]).
+pub fn candidates(
+    base: &ArchitectureConfig,
+    specs: &[String],
+    quick: bool,
+    seed: u64,
+) -> std::result::Result<Vec<Candidate>, ConfigError> {
+    let mut base = with_subsample(base, 4, 2);
+    base.seed = seed;
+    specs
+        .iter()
+        .map(|spec| {
+            let has = |token: &str| spec.split('+').any(|t| t.trim() == token);
+            let mirror = has("mirror");
+            let config = variant(&base, spec)?;
+            Ok(Candidate {
+                readouts: readout_grid(&config, quick),
+                config,
+                name: spec.clone(),
+                mirror,
+            })
+        })
+        .collect()
+}
