@@ -9,7 +9,7 @@
 //! The pictures in OUT_DIR are kept, or with `--pictures` drawn again (this loads the data: UI-PRMD from
 //! `SOM_DATASETS` when the run was on real data, and trains the one single-subject model they show).
 
-use bench_eval::protocols::assessment::{load_data, pictures, report, AssessmentData, Tested, ID};
+use bench_eval::protocols::assessment::{load_data, pictures, report, ExerciseData, Tested, ID};
 use bench_eval::protocols::Context;
 
 fn main() -> anyhow::Result<()> {
@@ -35,7 +35,7 @@ fn main() -> anyhow::Result<()> {
     let mut movements: Vec<u32> = single.iter().map(|t| t.movement).collect();
     movements.sort_unstable();
     movements.dedup();
-    let data = AssessmentData {
+    let data = ExerciseData {
         repetitions: Vec::new(),
         movements: if real {
             datasets::ui_prmd::MOVEMENTS

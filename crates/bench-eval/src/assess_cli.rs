@@ -27,9 +27,7 @@ use serde_json::json;
 
 use crate::live::{frame_json, repetition_verdict, LineError, LiveStream};
 
-#[cfg(test)]
-use crate::protocols::assessment::synthetic_data;
-use crate::protocols::assessment::{load_named, AssessmentData};
+use crate::protocols::assessment::{load_ui_prmd, synthetic_data, ExerciseData};
 /// The skeleton CSV's writer and its bounded line reader for live input are the format's
 /// ([`datasets::generic_csv`]).
 pub use datasets::generic_csv::{read_line, write_skeleton_csv, MAX_LINE_BYTES};
@@ -152,7 +150,23 @@ pub fn read_skeleton_csv(path: &Path) -> Result<Vec<(String, String, SkeletonSeq
         .collect()
 }
 
-fn load(cmd: &AssessTrainCmd) -> Result<AssessmentData> {
+/// The data `assess-train` and `recognise-train` name: `ui-prmd` (below `datasets`, else `SOM_DATASETS`)
+/// or `synthetic` (seeded, five people).
+pub fn load_named(dataset: &str, datasets: Option<&Path>, seed: u64) -> Result<ExerciseData> {
+    match dataset {
+        "ui-prmd" => {
+            let root = datasets
+                .map(Path::to_path_buf)
+                .or_else(datasets::dataset_root)
+                .ok_or_else(|| anyhow::anyhow!("UI-PRMD: set SOM_DATASETS or pass --datasets"))?;
+            load_ui_prmd(&datasets::DatasetId::UiPrmd.dir(&root))
+        }
+        "synthetic" => synthetic_data(seed, 5),
+        other => bail!("--dataset: expected ui-prmd or synthetic, got '{other}'"),
+    }
+}
+
+fn load(cmd: &AssessTrainCmd) -> Result<ExerciseData> {
     load_named(&cmd.dataset, cmd.datasets.as_deref(), cmd.seed)
 }
 

@@ -43,6 +43,7 @@ use features::layout::Layout;
 use ndarray::{Array2, Array3};
 
 pub mod cad60;
+pub mod exercises;
 pub mod generic_csv;
 mod images;
 pub mod iris;
@@ -350,6 +351,14 @@ pub enum LoadError {
         file: String,
         /// What is wrong.
         message: String,
+    },
+    /// A sequence's frames are not a valid skeleton sequence.
+    #[error("sequence {id}: {error}")]
+    Sequence {
+        /// The sequence.
+        id: String,
+        /// What the skeleton check said.
+        error: features::FeatureError,
     },
     /// The dataset has no sequence of the id asked for.
     #[error("{dataset}: no sequence '{id}' in {}; valid ids: {valid}", dir.display())]

@@ -179,6 +179,32 @@ pub fn mirrored(poses: &Array2<f64>) -> Array2<f64> {
 mod tests {
     use super::*;
 
+    #[test]
+    fn mirroring_swaps_sides_negates_x_and_is_an_involution() {
+        use crate::synth::{generate, Action, SynthConfig};
+        let config = SynthConfig {
+            subjects: 1,
+            repetitions: 1,
+            actions: vec![Action::ALL[0]],
+            include_mistakes: false,
+            layout: Layout::Cad60,
+            frame_rate: 15.0,
+            seed: 3,
+            noise_std: 0.01,
+            dropout: 0.0,
+        };
+        let s = generate(&config).unwrap().remove(0).skeleton;
+        let poses = hip_relative(&s, PoseScaling::None).unwrap();
+        let m = mirrored(&poses);
+        // Left hand (5) of the mirror is the right hand (8) of the original, x negated.
+        assert_eq!(m[[0, 15]], -poses[[0, 24]]);
+        assert_eq!(m[[0, 16]], poses[[0, 25]]);
+        assert_eq!(m[[0, 17]], poses[[0, 26]]);
+        assert_eq!(m[[0, 0]], -poses[[0, 0]]);
+        assert_ne!(m, poses);
+        assert_eq!(mirrored(&m), poses);
+    }
+
     fn cad60_frame_sequence(frames: usize) -> SkeletonSequence {
         let mut positions = Array3::zeros((frames, 15, 3));
         for t in 0..frames {

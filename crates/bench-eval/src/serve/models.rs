@@ -17,8 +17,8 @@ use serde::Serialize;
 use super::engine::Models;
 use super::replay::Recording;
 use super::ServeCmd;
+use crate::assess_cli::load_named as load_data;
 use crate::assess_cli::{load_model, run_assess_train, AssessTrainCmd};
-use crate::protocols::assessment::load_named as load_data;
 
 /// `bench-eval recognise-train`.
 #[derive(Debug, Clone, Args)]

@@ -19,10 +19,10 @@ const ACTIONS: [Action; 5] = [
 ];
 
 /// (subject, label, poses) of one synthetic sequence.
-type Labelled = (usize, u32, Array2<f64>);
+pub(crate) type Labelled = (usize, u32, Array2<f64>);
 
 /// Synthetic sequences: 4 subjects, 2 repetitions of 5 actions.
-fn synthetic() -> (Vec<String>, Vec<Labelled>) {
+pub(crate) fn synthetic() -> (Vec<String>, Vec<Labelled>) {
     let config = SynthConfig {
         subjects: 4,
         repetitions: 2,
@@ -48,7 +48,7 @@ fn synthetic() -> (Vec<String>, Vec<Labelled>) {
 }
 
 /// Small networks so that the tests run fast in debug builds.
-fn small(mut config: ArchitectureConfig) -> ArchitectureConfig {
+pub(crate) fn small(mut config: ArchitectureConfig) -> ArchitectureConfig {
     for l in &mut config.layers {
         l.epochs = 1;
         let cap = if l.name == "sts" || l.name == "integration" {
@@ -721,61 +721,24 @@ fn torso_scaling_is_applied_by_the_model_at_every_entry() {
 }
 
 #[test]
-fn model_selection_leaves_one_subject_out_and_does_not_depend_on_the_thread_count() {
-    use hierarchy::select::{self, LabelledSequence};
-    let (names, seqs) = synthetic();
-    let labelled: Vec<LabelledSequence> = seqs
-        .iter()
-        .filter(|(s, _, _)| *s < 3)
-        .enumerate()
-        .map(|(i, (s, l, p))| LabelledSequence {
-            id: format!("seq{i}"),
-            subject: *s as u32,
-            label: *l,
-            poses: p.clone(),
-        })
-        .collect();
-    let refs: Vec<&LabelledSequence> = labelled.iter().collect();
-    assert_eq!(select::subjects(&refs), vec![0, 1, 2]);
-    let base = small(ArchitectureConfig::architecture_a());
-    let specs = ["preset".to_string(), "mirror".to_string()];
-    let grid = select::candidates(&base, &specs, true, 7).unwrap();
-    assert_eq!(grid.len(), 2);
-    assert!(!grid[0].mirror && grid[1].mirror);
-    assert_eq!(
-        grid[0].readouts[0],
-        (1, 1),
-        "the chapter's readout comes first"
-    );
-    let run = |threads: usize| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| select::select(&(), &grid, &names, &refs).unwrap())
+fn torso_scaling_after_the_fact_matches_the_encoder() {
+    let config = SynthConfig {
+        subjects: 1,
+        repetitions: 1,
+        actions: vec![Action::ALL[0]],
+        include_mistakes: false,
+        layout: Layout::Cad60,
+        frame_rate: 15.0,
+        seed: 3,
+        noise_std: 0.01,
+        dropout: 0.0,
     };
-    let (one, two) = (run(1), run(2));
-    assert_eq!((one.candidate, one.readout), (two.candidate, two.readout));
-    for (a, b) in one.scores.iter().flatten().zip(two.scores.iter().flatten()) {
-        assert_eq!(a.f_frame.to_bits(), b.f_frame.to_bits());
-        assert_eq!(a.sequence_accuracy.to_bits(), b.sequence_accuracy.to_bits());
+    let s = generate(&config).unwrap().remove(0).skeleton;
+    let poses = hip_relative(&s, PoseScaling::None).unwrap();
+    let want = hip_relative(&s, PoseScaling::TorsoLength).unwrap();
+    let got = hierarchy::torso_scaled(poses.view());
+    assert_eq!(got.dim(), want.dim());
+    for (a, b) in got.iter().zip(want.iter()) {
+        assert!((a - b).abs() < 1e-9, "{a} vs {b}");
     }
-    // The choice is the best mean validation F, and it beats chance on these five actions.
-    let best = one
-        .scores
-        .iter()
-        .flatten()
-        .map(|v| v.f_frame)
-        .fold(f64::NEG_INFINITY, f64::max);
-    let r = grid[one.candidate]
-        .readouts
-        .iter()
-        .position(|&r| r == one.readout)
-        .unwrap();
-    assert_eq!(one.scores[one.candidate][r].f_frame, best);
-    assert!(best > 2.0 / names.len() as f64, "validation F {best}");
-    assert!(matches!(
-        select::select(&(), &[], &names, &refs),
-        Err(HierarchyError::Data(DataError::NoCandidates))
-    ));
 }

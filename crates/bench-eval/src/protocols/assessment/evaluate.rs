@@ -244,7 +244,7 @@ pub(super) fn run_tasks<'a>(
 }
 
 pub(super) fn of(
-    data: &AssessmentData,
+    data: &ExerciseData,
     movement: u32,
     keep: impl Fn(&Repetition) -> bool,
 ) -> Vec<&Repetition> {
@@ -257,7 +257,7 @@ pub(super) fn of(
     v
 }
 
-pub(super) fn subjects(data: &AssessmentData, movement: u32) -> Vec<u32> {
+pub(super) fn subjects(data: &ExerciseData, movement: u32) -> Vec<u32> {
     let mut s: Vec<u32> = of(data, movement, |_| true)
         .iter()
         .map(|r| r.subject)
@@ -269,7 +269,7 @@ pub(super) fn subjects(data: &AssessmentData, movement: u32) -> Vec<u32> {
 
 /// Single-subject evaluation of the given movements (and people, all when `people` is None).
 pub fn single_subject(
-    data: &AssessmentData,
+    data: &ExerciseData,
     movements: &[u32],
     people: Option<&[u32]>,
     params: &AssessParams,
@@ -314,7 +314,7 @@ pub const ENROL_KS: [usize; 4] = [0, 1, 3, 5];
 /// k of [`ENROL_KS`], enrol the person's first k correct repetitions (by repetition number) and test the
 /// rest of their correct repetitions and all their incorrect ones (k = 0: the chapter's multi-subject).
 pub fn multi_subject(
-    data: &AssessmentData,
+    data: &ExerciseData,
     movements: &[u32],
     people: Option<&[u32]>,
     params: &AssessParams,
@@ -407,24 +407,4 @@ pub(super) fn stats(tested: &[&Tested], baseline: bool, fixed_threshold: f64) ->
         Which::Omega
     };
     stats_of(tested, which, fixed_threshold)
-}
-
-/// The single-subject fold `fold` (0-2) of one person and movement: the correct repetitions whose index mod
-/// 3 is not `fold` train; those whose index is, and the same fold of the incorrect ones, test.
-pub fn fold_split<'a>(
-    correct: &[&'a Repetition],
-    incorrect: &[&'a Repetition],
-    fold: usize,
-) -> (Vec<&'a Repetition>, Vec<&'a Repetition>) {
-    let in_fold = |reps: &[&'a Repetition], keep: bool| -> Vec<&'a Repetition> {
-        reps.iter()
-            .enumerate()
-            .filter(|(i, _)| (i % 3 == fold) == keep)
-            .map(|(_, r)| *r)
-            .collect()
-    };
-    let train = in_fold(correct, false);
-    let mut test = in_fold(correct, true);
-    test.extend(in_fold(incorrect, true));
-    (train, test)
 }

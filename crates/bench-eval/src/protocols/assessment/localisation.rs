@@ -71,7 +71,7 @@ pub fn described(real: bool, movement: u32, repetition: u32) -> Option<Described
 /// often, and, where a documentation describes the mistake, how often the first group is a described one.
 pub(super) fn localisation_table(
     single: &[Tested],
-    data: &AssessmentData,
+    data: &ExerciseData,
     movements: &[u32],
 ) -> (String, serde_json::Value) {
     let mut rows = Vec::new();
@@ -377,7 +377,7 @@ mod tests {
             text.contains("Movements without a description: squat (synthetic)."),
             "{text}"
         );
-        let real = AssessmentData { real: true, ..data };
+        let real = ExerciseData { real: true, ..data };
         let (text, json) = localisation_table(&tested, &real, &[2]);
         assert_eq!(json["described"], 0);
         assert!(text.contains("No description of what UI-PRMD"), "{text}");

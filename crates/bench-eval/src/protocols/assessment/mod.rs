@@ -20,8 +20,8 @@ use assess::{
     auc, roc_curve, AssessParams, AssessmentModel, Confusion, RepetitionScore, SharedFits,
 };
 use features::draw::{encode_gif, encode_png};
-use features::synth::{generate_sequence, Action, Mistake, SynthConfig};
-use features::{Layout, SkeletonSequence};
+use features::synth::Mistake;
+use features::SkeletonSequence;
 use plotters::prelude::*;
 use serde::Serialize;
 use serde_json::json;
@@ -49,142 +49,28 @@ pub const TITLE: &str =
 /// The protocol id.
 pub const ID: &str = "ui-prmd-assessment";
 
-/// One repetition of the evaluation.
-#[derive(Debug, Clone)]
-pub struct Repetition {
-    /// Movement (UI-PRMD m01..m10 as 1..10; synthetic exercises 1, 2).
-    pub movement: u32,
-    /// Person.
-    pub subject: u32,
-    /// Repetition number.
-    pub repetition: u32,
-    /// Correct execution.
-    pub correct: bool,
-    /// The joints.
-    pub skeleton: SkeletonSequence,
-}
-
-/// The data of a run.
-#[derive(Debug, Clone)]
-pub struct AssessmentData {
-    /// Every repetition.
-    pub repetitions: Vec<Repetition>,
-    /// Movement names, index = movement - 1.
-    pub movements: Vec<String>,
-    /// Unit of the positions.
-    pub unit: String,
-    /// What the data is.
-    pub source: String,
-    /// Real data.
-    pub real: bool,
-}
+/// The repetitions, their loader and the synthetic substitute are the datasets crate's
+/// ([`datasets::exercises`]).
+pub use datasets::exercises::{
+    fold_split, synthetic_mistake, ExerciseData, Repetition, SYNTHETIC_ACTIONS,
+};
 
 /// Loads UI-PRMD from the context's dataset root, or generates the synthetic substitute.
-pub fn load_data(ctx: &Context) -> Result<AssessmentData> {
+pub fn load_data(ctx: &Context) -> Result<ExerciseData> {
     match ctx.dataset_dir(datasets::DatasetId::UiPrmd) {
         Some(dir) => load_ui_prmd(&dir),
         None => synthetic_data(ctx.seed, if ctx.quick { 3 } else { 5 }),
     }
 }
 
-/// Loads every UI-PRMD repetition below `dir`.
-pub fn load_ui_prmd(dir: &Path) -> Result<AssessmentData> {
-    let ds = datasets::ui_prmd::load(dir).with_context(|| format!("loading {}", dir.display()))?;
-    let mut repetitions = Vec::with_capacity(ds.sequences.len());
-    for s in ds.sequences {
-        let movement = s
-            .movement
-            .with_context(|| format!("sequence {} has no movement number", s.id))?;
-        let skeleton = SkeletonSequence::new(s.layout, s.positions, None)
-            .with_context(|| format!("sequence {}", s.id))?;
-        repetitions.push(Repetition {
-            movement,
-            subject: s.subject,
-            repetition: s.repetition.unwrap_or(0),
-            correct: s.correct.unwrap_or(true),
-            skeleton,
-        });
-    }
-    Ok(AssessmentData {
-        repetitions,
-        movements: datasets::ui_prmd::MOVEMENTS
-            .iter()
-            .map(|m| m.to_string())
-            .collect(),
-        unit: "cm".into(),
-        source: "UI-PRMD Kinect (real)".into(),
-        real: true,
-    })
+/// Loads every UI-PRMD repetition below `dir` ([`datasets::exercises::load_ui_prmd`]).
+pub fn load_ui_prmd(dir: &Path) -> Result<ExerciseData> {
+    datasets::exercises::load_ui_prmd(dir).with_context(|| format!("loading {}", dir.display()))
 }
 
-/// The data `assess-train` and `recognise-train` name: `ui-prmd` (below `datasets`, else `SOM_DATASETS`)
-/// or `synthetic` (seeded, five people).
-pub fn load_named(dataset: &str, datasets: Option<&Path>, seed: u64) -> Result<AssessmentData> {
-    match dataset {
-        "ui-prmd" => {
-            let root = datasets
-                .map(Path::to_path_buf)
-                .or_else(datasets::dataset_root)
-                .ok_or_else(|| anyhow::anyhow!("UI-PRMD: set SOM_DATASETS or pass --datasets"))?;
-            load_ui_prmd(&datasets::DatasetId::UiPrmd.dir(&root))
-        }
-        "synthetic" => synthetic_data(seed, 5),
-        other => anyhow::bail!("--dataset: expected ui-prmd or synthetic, got '{other}'"),
-    }
-}
-
-/// Synthetic substitute: squats and shoulder abductions, `subjects` people, 10 correct and 10 incorrect
-/// repetitions each (the mistakes in turn), UI-PRMD layout, 1 cm sensor noise.
-pub fn synthetic_data(seed: u64, subjects: usize) -> Result<AssessmentData> {
-    let config = SynthConfig {
-        layout: Layout::UiPrmd,
-        seed,
-        noise_std: 0.01,
-        ..SynthConfig::default()
-    };
-    let mut repetitions = Vec::new();
-    for (m, action) in SYNTHETIC_ACTIONS.into_iter().enumerate() {
-        for subject in 0..subjects {
-            for r in 0..10 {
-                let ok = generate_sequence(&config, subject, action, None, r)?;
-                let Some(mistake) = synthetic_mistake(m as u32 + 1, r as u32 + 1) else {
-                    anyhow::bail!("{} has no mistakes to simulate", action.name());
-                };
-                let bad = generate_sequence(&config, subject, action, Some(mistake), r)?;
-                for (seq, correct) in [(ok, true), (bad, false)] {
-                    repetitions.push(Repetition {
-                        movement: m as u32 + 1,
-                        subject: subject as u32 + 1,
-                        repetition: r as u32 + 1,
-                        correct,
-                        skeleton: seq.skeleton,
-                    });
-                }
-            }
-        }
-    }
-    Ok(AssessmentData {
-        repetitions,
-        movements: vec![
-            "squat (synthetic)".into(),
-            "shoulder abduction (synthetic)".into(),
-        ],
-        unit: "m".into(),
-        source: "synthetic squats and shoulder abductions (features::synth), not real data".into(),
-        real: false,
-    })
-}
-
-/// The exercises of the synthetic substitute, movement 1 and 2.
-pub const SYNTHETIC_ACTIONS: [Action; 2] = [Action::Squat, Action::ShoulderAbduction];
-
-/// The mistake of the synthetic substitute's incorrect repetition `repetition` (from 1) of `movement`
-/// (from 1): the exercise's mistakes in turn. None for another movement.
-pub fn synthetic_mistake(movement: u32, repetition: u32) -> Option<Mistake> {
-    let action = SYNTHETIC_ACTIONS.get((movement as usize).checked_sub(1)?)?;
-    let mistakes: &[Mistake] = action.mistakes();
-    let r = (repetition as usize).checked_sub(1)?;
-    mistakes.get(r % mistakes.len().max(1)).copied()
+/// The synthetic substitute ([`datasets::exercises::synthetic`]).
+pub fn synthetic_data(seed: u64, subjects: usize) -> Result<ExerciseData> {
+    Ok(datasets::exercises::synthetic(seed, subjects)?)
 }
 
 /// One tested repetition.

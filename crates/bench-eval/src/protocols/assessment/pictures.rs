@@ -27,11 +27,7 @@ struct Caption {
 
 /// Pictures of a held-out correct and an incorrect repetition of movement 1, person 1 (single-subject model
 /// trained on the other correct repetitions): PNG strips and GIFs. Returns the files written.
-pub fn pictures(
-    ctx: &Context,
-    data: &AssessmentData,
-    params: &AssessParams,
-) -> Result<Vec<String>> {
+pub fn pictures(ctx: &Context, data: &ExerciseData, params: &AssessParams) -> Result<Vec<String>> {
     let correct = of(data, 1, |r| r.subject == 1 && r.correct);
     let incorrect = of(data, 1, |r| r.subject == 1 && !r.correct);
     let (Some(test_ok), Some(test_bad)) = (correct.last(), incorrect.first()) else {

@@ -7,7 +7,7 @@ use super::*;
 #[allow(clippy::too_many_arguments)]
 pub fn report(
     ctx: &Context,
-    data: &AssessmentData,
+    data: &ExerciseData,
     params: &AssessParams,
     movements: &[u32],
     single: &[Tested],
@@ -280,7 +280,7 @@ pub(super) fn shortfalls(single: &[&Tested], multi: &RowStats, enrol: &[EnrolRow
         None => text.push_str("- Enrolment: not run.\n"),
     }
     text.push_str(
-        "- Tried on the single-subject folds of this data (harness `crates/bench-eval/examples/assess_explore.rs`, \
+        "- Tried on the single-subject folds of this data (harness `crates/assess/examples/assess_explore.rs`, \
          all 2,000 repetitions, seed 7; calibrated threshold = largest held-out score): peak windowed f over 8 \
          frames (TPR 0.90 / TNR 0.90, AUC 0.95, relative AUC 0.94), over 24 frames (0.95 / 0.91, 0.96, 0.97; \
          kept for the per-frame rule), mean f over the repetition (0.93 / 0.91, 0.92, 0.96), 90th percentile of f \

@@ -257,7 +257,7 @@ pub(super) const CHAPTER_MULTI: [(&str, &str, [&str; 7]); 6] = [
 pub(super) fn table(
     title: &str,
     tested: &[Tested],
-    data: &AssessmentData,
+    data: &ExerciseData,
     movements: &[u32],
     chapter: &[(&str, &str, [&str; 7])],
     fixed_threshold: f64,

@@ -286,163 +286,28 @@ pub(super) fn synthetic_task(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use features::encode::{hip_relative, PoseScaling};
 
     #[test]
-    fn sliding_majority_follows_the_last_w_decisions() {
-        let l = [Some(0), Some(1), Some(1), None, Some(0), Some(0), Some(0)];
-        let m = sliding_majority(&l, 3, 2);
-        assert_eq!(
-            m,
-            vec![
-                Some(0),
-                Some(0),
-                Some(1),
-                Some(1),
-                Some(0),
-                Some(0),
-                Some(0)
-            ]
-        );
-        assert_eq!(sliding_majority(&[None, None], 5, 2), vec![None, None]);
-    }
-
-    fn synthetic_poses() -> (SkeletonSequence, Array2<f64>) {
-        let config = SynthConfig {
-            subjects: 1,
-            repetitions: 1,
-            actions: vec![Action::ALL[0]],
-            include_mistakes: false,
-            layout: Layout::Cad60,
-            frame_rate: 15.0,
-            seed: 3,
-            noise_std: 0.01,
-            dropout: 0.0,
-        };
-        let s = generate(&config).unwrap().remove(0).skeleton;
-        let poses = hip_relative(&s, PoseScaling::None).unwrap();
-        (s, poses)
-    }
-
-    #[test]
-    fn torso_scaling_after_the_fact_matches_the_encoder() {
-        let (s, poses) = synthetic_poses();
-        let want = hip_relative(&s, PoseScaling::TorsoLength).unwrap();
-        let got = hierarchy::torso_scaled(poses.view());
-        assert_eq!(got.dim(), want.dim());
-        for (a, b) in got.iter().zip(want.iter()) {
-            assert!((a - b).abs() < 1e-9, "{a} vs {b}");
-        }
-    }
-
-    #[test]
-    fn mirroring_swaps_sides_negates_x_and_is_an_involution() {
-        let (_, poses) = synthetic_poses();
-        let m = mirrored(&poses);
-        // Left hand (5) of the mirror is the right hand (8) of the original, x negated.
-        assert_eq!(m[[0, 15]], -poses[[0, 24]]);
-        assert_eq!(m[[0, 16]], poses[[0, 25]]);
-        assert_eq!(m[[0, 17]], poses[[0, 26]]);
-        assert_eq!(m[[0, 0]], -poses[[0, 0]]);
-        assert_ne!(m, poses);
-        assert_eq!(mirrored(&m), poses);
-    }
-
-    #[test]
-    fn the_readout_grid_starts_with_the_chapters_and_keeps_k_1_over_a_context_top() {
-        let a = ArchitectureConfig::architecture_a();
-        let ra = readout_grid(&a, false);
-        assert_eq!(ra.len(), READOUT_NEIGHBOURS.len() * FRAME_WINDOWS.len());
-        assert_eq!(ra[0], (1, 1));
-        assert!(ra.contains(&(9, 31)));
-        // Architecture B's top is a Gamma-GWR: the window only.
-        let rb = readout_grid(&ArchitectureConfig::architecture_b(), false);
-        assert_eq!(
-            rb,
-            FRAME_WINDOWS.iter().map(|&w| (1, w)).collect::<Vec<_>>()
-        );
-        assert_eq!(readout_grid(&a, true), vec![(1, 1), (1, 5), (3, 1), (3, 5)]);
-    }
-
-    /// Synthetic prepared sequences: 3 subjects, 2 repetitions of 3 actions, and a small architecture A.
-    fn small_task() -> (Vec<String>, Vec<LabelledSequence>, ArchitectureConfig) {
-        synthetic_task(&[Action::ALL[0], Action::ALL[1], Action::ALL[2]], 0, 80, 2)
-    }
-
-    #[test]
-    fn readouts_scored_in_one_training_equal_a_config_with_that_readout_and_select_takes_the_best()
-    {
-        let (classes, seqs, arch) = small_task();
-        let train: Vec<&LabelledSequence> = seqs.iter().filter(|s| s.subject != 2).collect();
-        let test: Vec<&LabelledSequence> = seqs.iter().filter(|s| s.subject == 2).collect();
-        let readouts = [(1, 1), (3, 5), (1, 15)];
-        let all = evaluate_readouts(&arch, &classes, &train, &test, &readouts).unwrap();
-        assert_eq!(all.len(), 3);
-        for (e, &(k, w)) in all.iter().zip(&readouts) {
-            let mut c = arch.clone();
-            c.readout_neighbours = k;
-            c.frame_window = w;
-            let one = evaluate(&c, &classes, &train, &test).unwrap();
-            assert_eq!(one.confusion, e.confusion, "readout {k} {w}");
-            assert_eq!(one.sequence_confusion, e.sequence_confusion);
-            assert_eq!(one.window_confusion, e.window_confusion);
-        }
-        // The selection: leave one training subject out, never the held-out subject 2.
-        let dir = tempfile::tempdir().unwrap();
-        let ctx = Context {
-            datasets: None,
-            out_dir: dir.path().to_path_buf(),
-            quick: true,
-            seed: 2,
-            verbose: false,
-            progress: Default::default(),
-        };
+    fn the_readout_section_marks_the_choice_and_names_the_departure() {
         let candidate = Candidate {
             name: "small".into(),
-            readouts: readouts.to_vec(),
-            config: arch.clone(),
+            readouts: vec![(1, 1), (1, 5), (3, 1)],
+            config: ArchitectureConfig::architecture_a(),
             mirror: false,
         };
-        let grid = [candidate];
-        let sel = select(&ctx, &grid, &classes, &train).unwrap();
-        assert_eq!(sel.candidate, 0);
-        assert_eq!(sel.scores.len(), 1);
-        assert_eq!(sel.scores[0].len(), readouts.len());
-        let best = sel.scores[0]
-            .iter()
-            .map(|v| v.f_frame)
-            .fold(f64::NEG_INFINITY, f64::max);
-        let r = readouts.iter().position(|&r| r == sel.readout).unwrap();
-        assert_eq!(sel.scores[0][r].f_frame, best);
-        // The first of equal scores wins.
-        assert!(sel.scores[0][..r].iter().all(|v| v.f_frame < best));
-        let chosen = sel.chosen(&grid);
-        assert_eq!(
-            (chosen.config.readout_neighbours, chosen.config.frame_window),
-            sel.readout
-        );
-        // The scores are those of the folds: subject 0 left out, trained on subject 1 (and back).
-        let fold = |held: u32| {
-            let tr: Vec<&LabelledSequence> = train
-                .iter()
-                .copied()
-                .filter(|s| s.subject != held)
-                .collect();
-            let te: Vec<&LabelledSequence> = train
-                .iter()
-                .copied()
-                .filter(|s| s.subject == held)
-                .collect();
-            evaluate_readouts(&arch, &classes, &tr, &te, &readouts).unwrap()
+        let v = |f: f64| Validation {
+            f_frame: f,
+            f_window: f,
+            sequence_accuracy: f,
         };
-        let (f0, f1) = (fold(0), fold(1));
-        for r in 0..readouts.len() {
-            let mean =
-                (f0[r].confusion.metrics().f_score + f1[r].confusion.metrics().f_score) / 2.0;
-            assert!((sel.scores[0][r].f_frame - mean).abs() < 1e-12);
-        }
-        let text = readout_section(&grid[0], &sel);
+        let sel = Selection {
+            candidate: 0,
+            readout: (1, 5),
+            scores: vec![vec![v(0.5), v(0.75), v(0.25)]],
+        };
+        let text = readout_section(&candidate, &sel);
         assert!(text.contains("(chosen)"), "{text}");
         assert!(text.contains("departure from the chapter"), "{text}");
+        assert!(text.contains("chosen k 1, w 5"), "{text}");
     }
 }

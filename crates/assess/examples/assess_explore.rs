@@ -1,11 +1,11 @@
 //! Exploration harness for the assessment protocol (issue 11): single-subject folds with inner folds,
 //! many repetition scores computed from the same feedback curves, per movement.
 //!
-//! `SOM_DATASETS=... cargo run --release -p bench-eval --example assess_explore -- [movements]`
+//! `SOM_DATASETS=... cargo run --release -p assess --example assess_explore -- [movements]`
 //! Env: SCALING=torso, SEED (default 7).
 
 use assess::{auc, AssessParams, AssessmentModel};
-use bench_eval::protocols::assessment::{fold_split, load_ui_prmd, Repetition};
+use datasets::exercises::{fold_split, load_ui_prmd, Repetition};
 use features::encode::PoseScaling;
 use som_core::GrowingNetwork;
 

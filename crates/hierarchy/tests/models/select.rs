@@ -1,0 +1,142 @@
+//! Model selection (`hierarchy::select`): readouts from one training, the leave-one-subject-out choice,
+//! independence of the thread count.
+
+use crate::hierarchy::{small, synthetic};
+use hierarchy::{ArchitectureConfig, DataError, HierarchyError};
+
+#[test]
+fn model_selection_leaves_one_subject_out_and_does_not_depend_on_the_thread_count() {
+    use hierarchy::select::{self, LabelledSequence};
+    let (names, seqs) = synthetic();
+    let labelled: Vec<LabelledSequence> = seqs
+        .iter()
+        .filter(|(s, _, _)| *s < 3)
+        .enumerate()
+        .map(|(i, (s, l, p))| LabelledSequence {
+            id: format!("seq{i}"),
+            subject: *s as u32,
+            label: *l,
+            poses: p.clone(),
+        })
+        .collect();
+    let refs: Vec<&LabelledSequence> = labelled.iter().collect();
+    assert_eq!(select::subjects(&refs), vec![0, 1, 2]);
+    let base = small(ArchitectureConfig::architecture_a());
+    let specs = ["preset".to_string(), "mirror".to_string()];
+    let grid = select::candidates(&base, &specs, true, 7).unwrap();
+    assert_eq!(grid.len(), 2);
+    assert!(!grid[0].mirror && grid[1].mirror);
+    assert_eq!(
+        grid[0].readouts[0],
+        (1, 1),
+        "the chapter's readout comes first"
+    );
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| select::select(&(), &grid, &names, &refs).unwrap())
+    };
+    let (one, two) = (run(1), run(2));
+    assert_eq!((one.candidate, one.readout), (two.candidate, two.readout));
+    for (a, b) in one.scores.iter().flatten().zip(two.scores.iter().flatten()) {
+        assert_eq!(a.f_frame.to_bits(), b.f_frame.to_bits());
+        assert_eq!(a.sequence_accuracy.to_bits(), b.sequence_accuracy.to_bits());
+    }
+    // The choice is the best mean validation F, and it beats chance on these five actions.
+    let best = one
+        .scores
+        .iter()
+        .flatten()
+        .map(|v| v.f_frame)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let r = grid[one.candidate]
+        .readouts
+        .iter()
+        .position(|&r| r == one.readout)
+        .unwrap();
+    assert_eq!(one.scores[one.candidate][r].f_frame, best);
+    assert!(best > 2.0 / names.len() as f64, "validation F {best}");
+    // The scores are the means over the folds that leave one training subject out.
+    let fold = |held: u32| {
+        let tr: Vec<&LabelledSequence> =
+            refs.iter().copied().filter(|s| s.subject != held).collect();
+        let te: Vec<&LabelledSequence> =
+            refs.iter().copied().filter(|s| s.subject == held).collect();
+        select::evaluate_readouts(&grid[0].config, &names, &tr, &te, &grid[0].readouts).unwrap()
+    };
+    let folds: Vec<_> = (0..3).map(fold).collect();
+    for r in 0..grid[0].readouts.len() {
+        let mean = folds
+            .iter()
+            .map(|f| f[r].confusion.metrics().f_score)
+            .sum::<f64>()
+            / 3.0;
+        assert!((one.scores[0][r].f_frame - mean).abs() < 1e-12);
+    }
+    assert!(matches!(
+        select::select(&(), &[], &names, &refs),
+        Err(HierarchyError::Data(DataError::NoCandidates))
+    ));
+}
+
+#[test]
+fn a_sliding_majority_follows_the_last_w_decisions() {
+    use hierarchy::select::sliding_majority;
+    let l = [Some(0), Some(1), Some(1), None, Some(0), Some(0), Some(0)];
+    let m = sliding_majority(&l, 3, 2);
+    let want = [0, 0, 1, 1, 0, 0, 0].map(Some);
+    assert_eq!(m, want.to_vec());
+    assert_eq!(sliding_majority(&[None, None], 5, 2), vec![None, None]);
+}
+
+#[test]
+fn the_readout_grid_starts_with_the_chapters_and_keeps_k_1_over_a_context_top() {
+    use hierarchy::select::{readout_grid, FRAME_WINDOWS, READOUT_NEIGHBOURS};
+    let a = ArchitectureConfig::architecture_a();
+    let ra = readout_grid(&a, false);
+    assert_eq!(ra.len(), READOUT_NEIGHBOURS.len() * FRAME_WINDOWS.len());
+    assert_eq!(ra[0], (1, 1));
+    assert!(ra.contains(&(9, 31)));
+    // Architecture B's top is a Gamma-GWR: the window only.
+    let rb = readout_grid(&ArchitectureConfig::architecture_b(), false);
+    assert_eq!(
+        rb,
+        FRAME_WINDOWS.iter().map(|&w| (1, w)).collect::<Vec<_>>()
+    );
+    assert_eq!(readout_grid(&a, true), vec![(1, 1), (1, 5), (3, 1), (3, 5)]);
+}
+
+#[test]
+fn readouts_scored_in_one_training_equal_a_config_with_that_readout() {
+    use hierarchy::select::{evaluate, evaluate_readouts, LabelledSequence};
+    let (names, seqs) = synthetic();
+    let labelled: Vec<LabelledSequence> = seqs
+        .iter()
+        .filter(|(s, l, _)| *s < 2 && *l < 3)
+        .enumerate()
+        .map(|(i, (s, l, p))| LabelledSequence {
+            id: format!("seq{i}"),
+            subject: *s as u32,
+            label: *l,
+            poses: p.clone(),
+        })
+        .collect();
+    let classes = names[..3].to_vec();
+    let train: Vec<&LabelledSequence> = labelled.iter().filter(|s| s.subject == 0).collect();
+    let test: Vec<&LabelledSequence> = labelled.iter().filter(|s| s.subject == 1).collect();
+    let arch = small(ArchitectureConfig::architecture_a());
+    let readouts = [(1, 1), (3, 5), (1, 15)];
+    let all = evaluate_readouts(&arch, &classes, &train, &test, &readouts).unwrap();
+    assert_eq!(all.len(), 3);
+    for (e, &(k, w)) in all.iter().zip(&readouts) {
+        let mut c = arch.clone();
+        c.readout_neighbours = k;
+        c.frame_window = w;
+        let one = evaluate(&c, &classes, &train, &test).unwrap();
+        assert_eq!(one.confusion, e.confusion, "readout {k} {w}");
+        assert_eq!(one.sequence_confusion, e.sequence_confusion);
+        assert_eq!(one.window_confusion, e.window_confusion);
+    }
+}
