@@ -6,11 +6,13 @@
 //! (`--dataset cad60`, under `$SOM_DATASETS` or `--datasets`). Every sequence needs a label and a
 //! subject, and there must be at least two subjects: the candidates of the protocols' grid
 //! ([`crate::protocols::recognition::grid`], architecture A or B) and their readouts are scored by
-//! leave-one-subject-out cross-validation ([`crate::protocols::recognition::select`]), the best mean
+//! leave-one-subject-out cross-validation ([`hierarchy::select::select`]), the best mean
 //! macro F per decision wins, and that architecture (its torso scaling and readout included, so the
 //! saved model reads raw joints) is trained on every sequence (with mirrored copies when the candidate
 //! asks) and written atomically. Progress goes to standard error; the grid, the scores and the choice
-//! go to `--report` as JSON and to standard output as a summary.
+//! go to `--report` as JSON and to standard output as a summary. `--candidate FILE` (repeatable) replaces
+//! the grid with the user's own candidates, each an overlay file over the architecture
+//! ([`hierarchy::config::overlay`]); the report writes every candidate as such a file's text.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -22,7 +24,8 @@ use serde::Serialize;
 use serde_json::json;
 
 use crate::protocols::recognition::{
-    base_a, base_b, candidate_sets, grid, prepare, select, subjects, Encoding, LabelledSequence,
+    base_a, base_b, candidate_sets, grid, prepare, select, subjects, Candidate, Encoding,
+    LabelledSequence,
 };
 use crate::protocols::{heartbeat, Context};
 
@@ -54,6 +57,12 @@ pub struct FitCmd {
     /// The architecture the grid varies.
     #[arg(long, value_enum, default_value_t = Architecture::A)]
     pub architecture: Architecture,
+    /// A candidate of the grid as an overlay file over the architecture (a partial architecture file:
+    /// the keys to change, e.g. `torso_scaling = true` and `[layers.sts]` `max_nodes = 2000`, plus
+    /// `mirror = true` for mirrored training copies); repeat for several. Replaces the default grid,
+    /// whose candidates' overlays the report lists.
+    #[arg(long = "candidate", value_name = "FILE")]
+    pub candidates: Vec<PathBuf>,
     /// A smaller grid and one epoch a layer (for a first look; the protocols' `--quick`).
     #[arg(long)]
     pub quick: bool,
@@ -158,7 +167,23 @@ pub fn run_fit(cmd: &FitCmd) -> Result<FitSummary> {
         Architecture::A => base_a(&ctx),
         Architecture::B => base_b(&ctx),
     };
-    let candidates = grid(&base, cmd.quick, cmd.seed)?;
+    let candidates = if cmd.candidates.is_empty() {
+        grid(&base, cmd.quick, cmd.seed)?
+    } else {
+        cmd.candidates
+            .iter()
+            .map(|path| {
+                let text = std::fs::read_to_string(path)
+                    .with_context(|| format!("--candidate {}", path.display()))?;
+                let name = path.file_stem().map_or_else(
+                    || path.display().to_string(),
+                    |s| s.to_string_lossy().into(),
+                );
+                Candidate::from_overlay(&base, &name, &text, cmd.quick, cmd.seed)
+                    .with_context(|| format!("--candidate {}", path.display()))
+            })
+            .collect::<Result<Vec<_>>>()?
+    };
     eprintln!(
         "fit: {} sequences of {} classes, {} subjects; {} candidates x {} readouts, leave one subject out",
         all.len(),
@@ -204,6 +229,8 @@ pub fn run_fit(cmd: &FitCmd) -> Result<FitSummary> {
             "quick": cmd.quick,
             "seed": cmd.seed,
             "grid": selection.to_json(&candidates),
+            "overlays": candidates.iter().map(|c| json!({"candidate": c.name,
+                "overlay": c.overlay(&base, cmd.seed)})).collect::<Vec<_>>(),
             "chosen": {"candidate": chosen.name, "readout_neighbours": selection.readout.0,
                 "frame_window": selection.readout.1, "validation": scores},
             "config": chosen.config.to_toml_string(),

@@ -41,6 +41,7 @@ fn cmd(data: PathBuf, out: PathBuf, report: Option<PathBuf>) -> FitCmd {
         datasets: None,
         layout: None,
         architecture: Architecture::A,
+        candidates: Vec::new(),
         quick: true,
         seed: 3,
         out,
@@ -65,6 +66,9 @@ fn fit_selects_by_leave_one_subject_out_and_saves_a_recogniser_of_raw_joints() {
     assert!(!grid.is_empty());
     assert!(!grid[0]["readouts"].as_array().unwrap().is_empty());
     assert_eq!(json["chosen"]["candidate"], summary.chosen.as_str());
+    let overlays = json["overlays"].as_array().unwrap();
+    assert_eq!(overlays.len(), grid.len());
+    assert!(overlays[0]["overlay"].is_string(), "{overlays:?}");
     assert_eq!(
         json["chosen"]["readout_neighbours"].as_u64(),
         Some(summary.readout.0 as u64)
@@ -102,4 +106,33 @@ fn fit_refuses_one_subject_unlabelled_data_and_a_missing_file() {
     let err = run_fit(&cmd(dir.path().join("absent.csv"), out.clone(), None)).unwrap_err();
     assert!(format!("{err:#}").contains("absent.csv"), "{err:#}");
     assert!(!out.exists(), "nothing is written on an error");
+}
+
+#[test]
+fn fit_takes_its_candidates_as_overlay_files_and_names_a_bad_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = csv(dir.path(), 2, true);
+    let out = dir.path().join("m.model");
+    let (plain, torso) = (dir.path().join("plain.toml"), dir.path().join("torso.toml"));
+    std::fs::write(&plain, "").unwrap();
+    std::fs::write(
+        &torso,
+        "torso_scaling = true\nmirror = true\n[layers.sts]\nmax_nodes = 90\n",
+    )
+    .unwrap();
+    let mut c = cmd(data.clone(), out.clone(), None);
+    c.candidates = vec![plain, torso.clone()];
+    let summary = run_fit(&c).unwrap();
+    assert!(
+        ["plain", "torso"].contains(&summary.chosen.as_str()),
+        "{}",
+        summary.chosen
+    );
+    let model = Hierarchy::load(&out).unwrap();
+    assert_eq!(model.config().torso_scaling, summary.chosen == "torso");
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, "[layers.nope]\nwindow = 2\n").unwrap();
+    c.candidates = vec![torso, bad];
+    let err = format!("{:#}", run_fit(&c).unwrap_err());
+    assert!(err.contains("bad.toml") && err.contains("nope"), "{err}");
 }

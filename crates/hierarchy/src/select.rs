@@ -223,6 +223,55 @@ pub struct Candidate {
 }
 
 impl Candidate {
+    /// A candidate given as an overlay file (`text`, [`crate::config::overlay`]) over `base` (with the
+    /// grid's subsampling, [`candidates`], and `seed`): the overlay's keys, plus one key of its own,
+    /// `mirror = true` for mirrored training copies ([`mirrored`]).
+    pub fn from_overlay(
+        base: &ArchitectureConfig,
+        name: &str,
+        text: &str,
+        quick: bool,
+        seed: u64,
+    ) -> std::result::Result<Candidate, ConfigError> {
+        let mut doc: toml::Table = text
+            .parse()
+            .map_err(|e: toml::de::Error| ConfigError::Toml(e.to_string().trim().to_string()))?;
+        let mirror = match doc.remove("mirror") {
+            None => false,
+            Some(toml::Value::Boolean(b)) => b,
+            Some(v) => {
+                return Err(ConfigError::BadValue {
+                    table: "top level".into(),
+                    key: "mirror".into(),
+                    message: format!("expected true or false, got {v}"),
+                })
+            }
+        };
+        let mut base = with_subsample(base, 4, 2);
+        base.seed = seed;
+        let config = base.with_overlay(&toml::to_string(&doc).expect("a TOML table serializes"))?;
+        Ok(Candidate {
+            readouts: readout_grid(&config, quick),
+            config,
+            name: name.to_string(),
+            mirror,
+        })
+    }
+
+    /// The candidate as an overlay over `base` (the grid's subsampling and `seed` applied as in
+    /// [`candidates`]), `mirror = true` included: the file [`Candidate::from_overlay`] reads back to the
+    /// same candidate. None when no overlay gives its config exactly.
+    pub fn overlay(&self, base: &ArchitectureConfig, seed: u64) -> Option<String> {
+        let mut base = with_subsample(base, 4, 2);
+        base.seed = seed;
+        let text = base.overlay_to(&self.config)?;
+        Some(if self.mirror {
+            format!("mirror = true\n{text}")
+        } else {
+            text
+        })
+    }
+
     /// The candidate with readout `(k, w)` in its architecture (and its name).
     pub fn with_readout(&self, (k, w): (usize, usize)) -> Candidate {
         let mut c = self.clone();

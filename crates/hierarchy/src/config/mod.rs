@@ -277,6 +277,7 @@ pub const MAX_READOUT_NEIGHBOURS: usize = 64;
 /// The largest `frame_window` accepted (its ring buffer holds `frame_window x classes` values).
 pub const MAX_FRAME_WINDOW: usize = 4096;
 
+pub mod overlay;
 mod parse;
 pub mod variant;
 

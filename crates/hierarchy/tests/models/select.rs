@@ -140,3 +140,19 @@ fn readouts_scored_in_one_training_equal_a_config_with_that_readout() {
         assert_eq!(one.window_confusion, e.window_confusion);
     }
 }
+
+#[test]
+fn a_candidate_written_as_an_overlay_reads_back_the_same() {
+    use hierarchy::select::{self, Candidate};
+    let base = small(ArchitectureConfig::architecture_a());
+    let specs: Vec<String> = select::DEFAULT_GRID.iter().map(|s| s.to_string()).collect();
+    for c in select::candidates(&base, &specs, false, 7).unwrap() {
+        let text = c.overlay(&base, 7).unwrap();
+        assert_eq!(text.starts_with("mirror = true"), c.mirror);
+        let back = Candidate::from_overlay(&base, &c.name, &text, false, 7).unwrap();
+        assert_eq!(back.config, c.config, "{}:\n{text}", c.name);
+        assert_eq!((back.mirror, &back.readouts), (c.mirror, &c.readouts));
+    }
+    let e = Candidate::from_overlay(&base, "x", "mirror = 2", false, 7).unwrap_err();
+    assert!(e.to_string().contains("mirror"), "{e}");
+}
