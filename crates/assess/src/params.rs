@@ -110,6 +110,12 @@ pub struct AssessParams {
     pub layer1_epochs: usize,
     /// Training epochs of G^I (and of the baseline's Gamma-GWR). Default 20.
     pub integration_epochs: usize,
+    /// Stop a network's training before its epochs above when an epoch lowers its online quantization
+    /// error (the mean distance to the BMU before each update, on the training rows) by less than this
+    /// fraction of the previous epoch's: a rule on the training data only; the epochs are then the most
+    /// it trains. Default None (every epoch, the chapter's setting).
+    #[serde(default)]
+    pub convergence: Option<f64>,
     /// Scale normalisation of the hip-relative poses. Default [`PoseScaling::None`] (the chapter's encoding).
     pub scaling: PoseScaling,
     /// The factor of the motion half of Omega_t relative to the pose half (after each stream is scaled to
@@ -139,6 +145,7 @@ impl Default for AssessParams {
                 .context_rule(ContextRule::ChapterLiteral),
             layer1_epochs: 10,
             integration_epochs: 20,
+            convergence: None,
             scaling: PoseScaling::None,
             motion_weight: 0.5,
             feedback_input: FeedbackInput::Observed,
@@ -208,6 +215,15 @@ impl AssessParams {
                 expected: "finite and >= 0",
             });
         }
+        if let Some(t) = self.convergence {
+            if !(0.0..1.0).contains(&t) {
+                return Err(AssessError::Param {
+                    name: "convergence",
+                    value: t,
+                    expected: "a fraction in [0, 1)",
+                });
+            }
+        }
         if !(self.detection.threshold.is_finite() && self.detection.threshold > 0.0) {
             return Err(AssessError::Param {
                 name: "detection.threshold",
@@ -264,6 +280,12 @@ mod tests {
         let mut p = ok.clone();
         p.integration_epochs = 0;
         cases.push((p, "integration_epochs"));
+        let mut p = AssessParams::default();
+        p.convergence = Some(1.5);
+        cases.push((p, "convergence"));
+        let mut p = AssessParams::default();
+        p.convergence = Some(f64::NAN);
+        cases.push((p, "convergence"));
         let mut p = ok.clone();
         p.detection.window = 0;
         cases.push((p, "detection.window"));

@@ -499,3 +499,25 @@ fn calibration_with_incorrect_repetitions_and_a_stop_request() {
     assert!(matches!(err, assess::AssessError::Interrupted), "{err}");
     assert!(asked.get() >= 1);
 }
+
+#[test]
+fn the_convergence_rule_stops_early_and_otherwise_trains_every_epoch() {
+    let train: Vec<_> = (0..4).map(|r| squat(1, None, r)).collect();
+    let test = squat(1, Some(Mistake::KneesIn), 5);
+    let fit = |layer1: usize, integration: usize, convergence: Option<f64>| {
+        let params = AssessParams {
+            layer1_epochs: layer1,
+            integration_epochs: integration,
+            convergence,
+            ..AssessParams::default()
+        };
+        let m = AssessmentModel::fit(&params, &train, "m").unwrap();
+        let a = m.assess(&test).unwrap();
+        (m.node_counts(), a.score.to_bits())
+    };
+    // A tolerance of 0.99 stops every network after its second epoch (an epoch would have to cut the
+    // error by 99 % to go on): the same networks as two epochs of each.
+    assert_eq!(fit(6, 6, Some(0.99)), fit(2, 2, None));
+    // Without the rule every epoch is trained, and six epochs are not two.
+    assert_ne!(fit(6, 6, Some(0.99)), fit(6, 6, None));
+}

@@ -3,7 +3,8 @@
 //!
 //! `SOM_DATASETS=... cargo run --release -p bench-eval --example assess_cost -- [movements]`
 //! Env: L1 and INT (epochs of layer 1 and of the integration network), NODES (the integration network's
-//! node cap), PEOPLE (comma-separated; all when unset), SEED (default 7).
+//! node cap), CONV (the convergence tolerance, `AssessParams::convergence`; `none` for every epoch),
+//! PEOPLE (comma-separated; all when unset), SEED (default 7).
 
 use std::time::Instant;
 
@@ -66,6 +67,13 @@ fn main() -> anyhow::Result<()> {
     if let Some(e) = env_usize("INT") {
         params.integration_epochs = e;
     }
+    if let Ok(v) = std::env::var("CONV") {
+        params.convergence = if v == "none" {
+            None
+        } else {
+            Some(v.parse().expect("CONV: a fraction or none"))
+        };
+    }
     if let Some(n) = env_usize("NODES") {
         params.integration.gwr.max_nodes = n;
     }
@@ -87,9 +95,10 @@ fn main() -> anyhow::Result<()> {
     let m0 = rates(&multi, 0);
     let m3 = rates(&multi, 3);
     println!(
-        "L1 {} INT {} NODES {}: single {:.0} s, multi {:.0} s",
+        "L1 {} INT {} CONV {:?} NODES {}: single {:.0} s, multi {:.0} s",
         params.layer1_epochs,
         params.integration_epochs,
+        params.convergence,
         params.integration.gwr.max_nodes,
         t_single,
         t_multi

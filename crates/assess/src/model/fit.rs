@@ -441,14 +441,14 @@ impl AssessmentModel {
         let pose_net = train_gwr(
             &params.pose,
             &pose_n,
-            params.layer1_epochs,
+            (params.layer1_epochs, params.convergence),
             &mut sub_seed(params.seed, 1),
             stop,
         )?;
         let motion_net = train_gwr(
             &params.motion,
             &motion_n,
-            params.layer1_epochs,
+            (params.layer1_epochs, params.convergence),
             &mut sub_seed(params.seed, 2),
             stop,
         )?;
@@ -478,14 +478,14 @@ impl AssessmentModel {
         let integration = train_gamma(
             &params.integration,
             &omegas,
-            params.integration_epochs,
+            (params.integration_epochs, params.convergence),
             &mut sub_seed(params.seed, 3),
             stop,
         )?;
         let baseline = train_gamma(
             &params.integration,
             &pose_only,
-            params.integration_epochs,
+            (params.integration_epochs, params.convergence),
             &mut sub_seed(params.seed, 4),
             stop,
         )?;

@@ -273,7 +273,7 @@ fn stopped(stop: Stop<'_>) -> Result<()> {
 fn train_gwr(
     params: &som_core::GwrParams,
     sequences: &[Array2<f64>],
-    epochs: usize,
+    epochs: (usize, Option<f64>),
     rng: &mut ChaCha8Rng,
     stop: Stop<'_>,
 ) -> Result<Gwr> {
@@ -285,7 +285,7 @@ fn train_gwr(
 fn train_gamma(
     params: &som_core::GammaGwrParams,
     sequences: &[Array2<f64>],
-    epochs: usize,
+    epochs: (usize, Option<f64>),
     rng: &mut ChaCha8Rng,
     stop: Stop<'_>,
 ) -> Result<GammaGwr> {
@@ -294,11 +294,15 @@ fn train_gamma(
     train_sequences(net, sequences, epochs, stop)
 }
 
-/// Trains an initialised network on unlabelled sequences (the context resets at each sequence start).
+/// Trains an initialised network on unlabelled sequences (the context resets at each sequence start):
+/// `epochs.0` epochs, or fewer when `epochs.1` is a tolerance and an epoch lowers the online quantization
+/// error (measured before each update, on the training rows) by less than that fraction of the previous
+/// epoch's ([`crate::AssessParams::convergence`]). Epoch by epoch, the same network as one run of all the
+/// epochs.
 fn train_sequences<N: GrowingNetwork>(
     mut net: N,
     sequences: &[Array2<f64>],
-    epochs: usize,
+    (epochs, convergence): (usize, Option<f64>),
     stop: Stop<'_>,
 ) -> Result<N> {
     let refs: Vec<SequenceRef<'_>> = sequences
@@ -307,20 +311,32 @@ fn train_sequences<N: GrowingNetwork>(
         .collect();
     let options = TrainOptions {
         evaluate: false,
-        ..TrainOptions::epochs(epochs)
+        finish: false,
+        ..TrainOptions::epochs(1)
     };
     let mut interrupted = false;
-    train_until(&mut net, &refs, &options, &mut |_| {
-        if stop.is_some_and(|f| f()) {
-            interrupted = true;
-            std::ops::ControlFlow::Break(())
-        } else {
-            std::ops::ControlFlow::Continue(())
+    let mut previous: Option<f64> = None;
+    for _ in 0..epochs {
+        let report = train_until(&mut net, &refs, &options, &mut |_| {
+            if stop.is_some_and(|f| f()) {
+                interrupted = true;
+                std::ops::ControlFlow::Break(())
+            } else {
+                std::ops::ControlFlow::Continue(())
+            }
+        })?;
+        if interrupted {
+            return Err(AssessError::Interrupted);
         }
-    })?;
-    if interrupted {
-        return Err(AssessError::Interrupted);
+        let qe = report.epochs.last().map(|e| e.online_quantization_error);
+        if let (Some(tolerance), Some(before), Some(now)) = (convergence, previous, qe) {
+            if before - now < tolerance * before {
+                break;
+            }
+        }
+        previous = qe;
     }
+    net.finish_training();
     Ok(net)
 }
 
