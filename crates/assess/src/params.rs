@@ -280,12 +280,13 @@ mod tests {
         let mut p = ok.clone();
         p.integration_epochs = 0;
         cases.push((p, "integration_epochs"));
-        let mut p = AssessParams::default();
-        p.convergence = Some(1.5);
-        cases.push((p, "convergence"));
-        let mut p = AssessParams::default();
-        p.convergence = Some(f64::NAN);
-        cases.push((p, "convergence"));
+        for bad in [1.5, -0.1, f64::NAN] {
+            let p = AssessParams {
+                convergence: Some(bad),
+                ..ok.clone()
+            };
+            cases.push((p, "convergence"));
+        }
         let mut p = ok.clone();
         p.detection.window = 0;
         cases.push((p, "detection.window"));
