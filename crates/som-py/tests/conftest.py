@@ -3,6 +3,8 @@
 import os
 import pathlib
 import shutil
+import signal
+import threading
 
 import numpy as np
 import pytest
@@ -40,3 +42,23 @@ def datasets_root():
     if not root:
         pytest.skip("SOM_DATASETS is not set: the real-data test is skipped")
     return root
+
+
+@pytest.fixture
+def ctrl_c():
+    """`ctrl_c(delay)` sends SIGINT to this process after `delay` seconds, as a terminal's Ctrl-C, with
+    Python's KeyboardInterrupt handler in place for the test. A process started in the background by a
+    non-interactive shell (`nohup ... &`, some CI runners) inherits SIGINT ignored, and Python then
+    installs no handler of its own, so without this the signal would be lost and the test would hang."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    timers = []
+
+    def send(delay):
+        timer = threading.Timer(delay, os.kill, (os.getpid(), signal.SIGINT))
+        timers.append(timer)
+        timer.start()
+
+    yield send
+    for timer in timers:
+        timer.cancel()
+    signal.signal(signal.SIGINT, previous)

@@ -98,20 +98,13 @@ def test_incorrect_repetitions_calibrate_the_threshold(model):
         )
 
 
-def test_ctrl_c_interrupts_a_long_training():
-    import os
-    import signal
-    import threading
+def test_ctrl_c_interrupts_a_long_training(ctrl_c):
     import time
 
     many = [squat(r) for r in range(12)]
     slow = {"layer1_epochs": 400, "integration_epochs": 400}
-    timer = threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT))
     start = time.perf_counter()
-    timer.start()
-    try:
-        with pytest.raises(KeyboardInterrupt):
-            som_actions.train_assessor(many, "ui-prmd", "m", params=slow)
-    finally:
-        timer.cancel()
+    ctrl_c(0.5)
+    with pytest.raises(KeyboardInterrupt):
+        som_actions.train_assessor(many, "ui-prmd", "m", params=slow)
     assert time.perf_counter() - start < 30

@@ -3,7 +3,6 @@
 import inspect
 import os
 import pickle
-import signal
 import threading
 import time
 
@@ -314,17 +313,13 @@ def test_fit_releases_the_gil():
     assert elapsed < 0.05 or len(during) > 0.3 * elapsed / 0.0011
 
 
-def test_ctrl_c_interrupts_a_long_fit():
+def test_ctrl_c_interrupts_a_long_fit(ctrl_c):
     X = np.random.default_rng(1).random((200_000, 16))
     est = Gwr(2000, activity_threshold=0.99, epochs=50)
     # SIGINT from another thread, as a terminal's Ctrl-C arrives while the main thread is in the fit.
-    timer = threading.Timer(0.3, os.kill, (os.getpid(), signal.SIGINT))
     start = time.perf_counter()
-    timer.start()
-    try:
-        with pytest.raises(KeyboardInterrupt):
-            est.fit(X)
-    finally:
-        timer.cancel()
+    ctrl_c(0.3)
+    with pytest.raises(KeyboardInterrupt):
+        est.fit(X)
     assert time.perf_counter() - start < 10
     assert not hasattr(est, "_net")

@@ -127,21 +127,14 @@ def test_architecture_presets():
     assert som_actions.architecture_toml("architecture-b") != a
 
 
-def test_ctrl_c_interrupts_a_long_training():
-    import os
-    import signal
-    import threading
+def test_ctrl_c_interrupts_a_long_training(ctrl_c):
     import time
 
     # One long random stream (a slow training), SIGINT from another thread as a terminal's Ctrl-C.
     stream = np.random.default_rng(5).random((60_000, 39))
     big = {"layers": {name: {"max_nodes": 2000, "epochs": 50} for name in ["pose1", "motion1", "pose2", "motion2", "sts"]}}
-    timer = threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT))
     start = time.perf_counter()
-    timer.start()
-    try:
-        with pytest.raises(KeyboardInterrupt):
-            som_actions.train_recognizer([stream], ["walk"], overrides=big, random_state=1)
-    finally:
-        timer.cancel()
+    ctrl_c(0.5)
+    with pytest.raises(KeyboardInterrupt):
+        som_actions.train_recognizer([stream], ["walk"], overrides=big, random_state=1)
     assert time.perf_counter() - start < 30

@@ -39,21 +39,11 @@ pub struct Growth {
     pub cap: usize,
 }
 
+/// The majority of `labels`, ties to the lowest id: the hierarchy's vote ([`hierarchy::majority`]).
 pub(super) fn majority(labels: impl Iterator<Item = u32>) -> Option<u32> {
-    let mut counts: Vec<usize> = Vec::new();
-    for l in labels {
-        if counts.len() <= l as usize {
-            counts.resize(l as usize + 1, 0);
-        }
-        counts[l as usize] += 1;
-    }
-    let mut best: Option<(usize, usize)> = None;
-    for (l, &c) in counts.iter().enumerate() {
-        if c > 0 && best.is_none_or(|(_, b)| c > b) {
-            best = Some((l, c));
-        }
-    }
-    best.map(|(l, _)| l as u32)
+    let labels: Vec<u32> = labels.collect();
+    let classes = labels.iter().max().map_or(0, |&l| l as usize + 1);
+    hierarchy::majority(labels.into_iter().map(Some), classes)
 }
 
 pub(super) fn softmax_predict(model: &Softmax, x: &Array2<f64>) -> Option<u32> {
