@@ -2,15 +2,15 @@
 //! independence of the thread count.
 
 use crate::hierarchy::{small, synthetic};
+use hierarchy::select::LabelledSequence;
 use hierarchy::{ArchitectureConfig, DataError, HierarchyError};
 
-#[test]
-fn model_selection_leaves_one_subject_out_and_does_not_depend_on_the_thread_count() {
-    use hierarchy::select::{self, LabelledSequence};
+/// The class names and the synthetic sequences of the subjects and labels `keep` accepts.
+fn labelled(keep: impl Fn(usize, u32) -> bool) -> (Vec<String>, Vec<LabelledSequence>) {
     let (names, seqs) = synthetic();
-    let labelled: Vec<LabelledSequence> = seqs
+    let out = seqs
         .iter()
-        .filter(|(s, _, _)| *s < 3)
+        .filter(|(s, l, _)| keep(*s, *l))
         .enumerate()
         .map(|(i, (s, l, p))| LabelledSequence {
             id: format!("seq{i}"),
@@ -19,6 +19,13 @@ fn model_selection_leaves_one_subject_out_and_does_not_depend_on_the_thread_coun
             poses: p.clone(),
         })
         .collect();
+    (names, out)
+}
+
+#[test]
+fn model_selection_leaves_one_subject_out_and_does_not_depend_on_the_thread_count() {
+    use hierarchy::select;
+    let (names, labelled) = labelled(|s, _| s < 3);
     let refs: Vec<&LabelledSequence> = labelled.iter().collect();
     assert_eq!(select::subjects(&refs), vec![0, 1, 2]);
     let base = small(ArchitectureConfig::architecture_a());
@@ -110,19 +117,8 @@ fn the_readout_grid_starts_with_the_chapters_and_keeps_k_1_over_a_context_top() 
 
 #[test]
 fn readouts_scored_in_one_training_equal_a_config_with_that_readout() {
-    use hierarchy::select::{evaluate, evaluate_readouts, LabelledSequence};
-    let (names, seqs) = synthetic();
-    let labelled: Vec<LabelledSequence> = seqs
-        .iter()
-        .filter(|(s, l, _)| *s < 2 && *l < 3)
-        .enumerate()
-        .map(|(i, (s, l, p))| LabelledSequence {
-            id: format!("seq{i}"),
-            subject: *s as u32,
-            label: *l,
-            poses: p.clone(),
-        })
-        .collect();
+    use hierarchy::select::{evaluate, evaluate_readouts};
+    let (names, labelled) = labelled(|s, l| s < 2 && l < 3);
     let classes = names[..3].to_vec();
     let train: Vec<&LabelledSequence> = labelled.iter().filter(|s| s.subject == 0).collect();
     let test: Vec<&LabelledSequence> = labelled.iter().filter(|s| s.subject == 1).collect();
