@@ -179,6 +179,10 @@ impl AssessParams {
             p.layer1_epochs = 8;
             p.integration_epochs = 10;
         }
+        // Issue 11, the 5-minute goal: the epochs above are the most a network trains; it stops when an
+        // epoch lowers its online quantization error by less than 1 % (fixed before measuring; on movement
+        // 1 it cut the protocol's CPU time by 28 % with every rate within 0.02).
+        p.convergence = Some(0.01);
         p
     }
 

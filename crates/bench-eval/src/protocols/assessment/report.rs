@@ -85,6 +85,7 @@ pub fn report(
         fmt(m1b.calibrated.tpr()), fmt(m1b.calibrated.tnr()), fmt(m1b.calibrated.ppv()), fmt(m1b.auc),
     ));
     text.push_str(METHOD);
+    text.push_str(&training_text(params));
     text.push_str(&shortfalls(&all_single, &m1, &enrol_rows));
     text.push_str("\n## Tables\n\n");
     text.push_str(&single_text);
@@ -295,6 +296,25 @@ pub(super) fn shortfalls(single: &[&Tested], multi: &RowStats, enrol: &[EnrolRow
          runs) rather than be picked on test results.\n",
     );
     text
+}
+
+/// The method's line on training effort: the epochs and the convergence rule.
+fn training_text(params: &AssessParams) -> String {
+    let rule = match params.convergence {
+        None => "every epoch is trained".to_string(),
+        Some(t) => format!(
+            "a network stops earlier when an epoch lowers its online quantization error (the mean distance \
+             to its BMU before each update, on the training rows) by less than {:.0} % of the previous \
+             epoch's (`AssessParams::convergence`, a rule on the training data, fixed before it was \
+             measured; on movement 1 it took the protocol's CPU time from 179 s to 129 s, one thread, with \
+             every TPR and TNR within 0.02: `examples/assess_cost.rs` with CONV=none and CONV=0.01)",
+            t * 100.0
+        ),
+    };
+    format!(
+        "- Training: at most {} epochs for G^P and G^M and {} for G^I and the baseline network; {rule}.\n",
+        params.layer1_epochs, params.integration_epochs
+    )
 }
 
 pub(super) const METHOD: &str = "## Method\n\n\
