@@ -411,12 +411,20 @@ pub fn markdown_table(header: &[&str], rows: &[Vec<String>]) -> String {
 }
 
 /// Every data file (prose/<id>.toml): (protocol id, text); `recognition-probes` holds the words of the
-/// baselines and probes that the recognition protocols include.
-pub const PROSE: [(&str, &str); 4] = [
+/// baselines and probes that the recognition protocols include, `recognition` the words those protocols
+/// share (header, data notes, parameter choice, readout), `cad60-new-person` is shared with
+/// `cad60-new-person-b`, and `cross-subject` holds the words of `ui-prmd-recognition`, `msr-action3d`
+/// and `utkinect`.
+pub const PROSE: [(&str, &str); 9] = [
     ("iris-gng-vs-gwr", iris::PROSE),
     ("deep-silhouettes", deep::SILHOUETTES_PROSE),
     ("continual", continual::PROSE),
     ("recognition-probes", recognition_probes::PROSE),
+    ("recognition", recognition::PROSE),
+    ("cad60-new-person", recognition::NEW_PERSON_PROSE),
+    ("cad60-locations", recognition::LOCATIONS_PROSE),
+    ("cad60-gwr-vs-gng", recognition::GWR_GNG_PROSE),
+    ("cross-subject", recognition::CROSS_SUBJECT_PROSE),
 ];
 
 #[cfg(test)]

@@ -144,43 +144,48 @@ pub(super) fn header(
     title: &str,
     data: &Data,
     encoding: Encoding,
-) -> String {
-    let mut s = if data.real {
-        format!("# {title}\n\n")
-    } else {
-        format!("# {title} (on SYNTHETIC data)\n\n")
-    };
-    let _ = writeln!(s, "- Command: `{}`", ctx.command(id));
-    let _ = writeln!(s, "- Seed: {}", ctx.seed);
-    let _ = writeln!(s, "- Data: {}", data.source);
-    let _ = writeln!(s, "- Encoding: {}", encoding.name());
+) -> Result<String> {
+    let line = prose()?.text("encoding", &[("name", encoding.name().to_string())])?;
+    header_with(ctx, id, title, data, line)
+}
+
+/// [`header`] with its encoding line given.
+pub(super) fn header_with(
+    ctx: &Context,
+    id: &str,
+    title: &str,
+    data: &Data,
+    encoding_line: String,
+) -> Result<String> {
+    let prose = prose()?;
+    let mut notes = String::new();
     for n in &data.notes {
-        let _ = writeln!(s, "- {n}");
+        notes.push_str(&prose.text("note", &[("note", n.clone())])?);
     }
-    if !data.real {
-        s.push_str(
-            "\n**These numbers come from synthetic data, not from the real data set; they are not \
-             comparable with the chapter's.**\n",
-        );
-    }
-    s.push('\n');
-    s
+    let synthetic = |name: &str| -> Result<String> {
+        if data.real {
+            Ok(String::new())
+        } else {
+            prose.text(name, &[])
+        }
+    };
+    prose.report(&[
+        ("title", title.to_string()),
+        ("title_data", synthetic("title_synthetic")?),
+        ("cmd", ctx.command(id)),
+        ("seed", ctx.seed.to_string()),
+        ("source", data.source.clone()),
+        ("encoding", encoding_line),
+        ("notes", notes),
+        ("warning", synthetic("warning_synthetic")?),
+    ])
 }
 
 pub(super) fn grid_section(
     grid: &[Candidate],
     selection: Option<&Selection>,
     persons: &[u32],
-) -> String {
-    let mut s = String::from("## Parameter choice (training persons only)\n\n");
-    let _ = writeln!(
-        s,
-        "Leave-one-training-person-out over persons {persons:?}: each candidate is trained on all of them \
-         but one and tested on the one left out, once per person; the tables give the means over those \
-         folds. The choice is the best mean macro F per frame (per decision) over every (candidate, \
-         readout) pair; the test person never took part. Candidates are the preset with the changes named \
-         (see `variant` in `recognition/select.rs`).\n"
-    );
+) -> Result<String> {
     let chosen = selection.map_or(0, |s| s.candidate);
     let rows: Vec<Vec<String>> =
         grid.iter()
@@ -222,7 +227,7 @@ pub(super) fn grid_section(
                 row
             })
             .collect();
-    s.push_str(&markdown_table(
+    let table = markdown_table(
         &[
             "candidate",
             "validation F per frame, chapter's readout (k 1, w 1)",
@@ -233,40 +238,31 @@ pub(super) fn grid_section(
             "",
         ],
         &rows,
-    ));
-    if let Some(sel) = selection {
-        s.push('\n');
-        s.push_str(&readout_section(&grid[sel.candidate], sel));
-    }
+    );
+    let readout = match selection {
+        Some(sel) => format!("\n{}", readout_section(&grid[sel.candidate], sel)?),
+        None => String::new(),
+    };
     let candidate = match selection {
         Some(sel) => sel.chosen(grid),
         None => grid[0].clone(),
     };
-    let _ = write!(
-        s,
-        "\nThe chosen architecture file:\n\n```toml\n{}```\n\n",
-        candidate.config.to_toml_string()
-    );
-    s
+    prose()?.text(
+        "grid",
+        &[
+            ("persons", format!("{persons:?}")),
+            ("table", table),
+            ("readout", readout),
+            ("config", candidate.config.to_toml_string()),
+        ],
+    )
 }
 
 /// The readout grid of the chosen candidate (validation F per frame and sequence accuracy, k by w), and
 /// what the readout is: a departure from the chapter.
-pub(super) fn readout_section(candidate: &Candidate, sel: &Selection) -> String {
-    let mut s = String::new();
+pub(super) fn readout_section(candidate: &Candidate, sel: &Selection) -> Result<String> {
     let scores = &sel.scores[sel.candidate];
     let (k, w) = sel.readout;
-    let _ = writeln!(
-        s,
-        "Readout (a departure from the chapter, whose frame label is the top BMU's own label, k 1 and w 1): \
-         a frame's label histogram is the sum of the normalised label histograms of the k top-layer nodes \
-         nearest to the top layer's input, weighted by 1/distance (`readout_neighbours`; k > 1 only for a \
-         top network without temporal context), and a frame's label is the argmax of the sum of the last w \
-         frames' histograms (`frame_window`, causal). The readout does not change training: one training a \
-         fold scores every readout. Grid: k in {:?}, w in {:?} (those the top allows); chosen k {k}, w {w}. \
-         Validation means of `{}` (F per frame / sequence accuracy):\n",
-        READOUT_NEIGHBOURS, FRAME_WINDOWS, candidate.name
-    );
     let mut ks: Vec<usize> = candidate.readouts.iter().map(|r| r.0).collect();
     ks.dedup();
     let mut ws: Vec<usize> = candidate.readouts.iter().map(|r| r.1).collect();
@@ -300,8 +296,17 @@ pub(super) fn readout_section(candidate: &Candidate, sel: &Selection) -> String 
         })
         .collect();
     let header: Vec<&str> = header.iter().map(String::as_str).collect();
-    s.push_str(&markdown_table(&header, &rows));
-    s
+    prose()?.text(
+        "readout",
+        &[
+            ("ks", format!("{READOUT_NEIGHBOURS:?}")),
+            ("ws", format!("{FRAME_WINDOWS:?}")),
+            ("k", k.to_string()),
+            ("w", w.to_string()),
+            ("candidate", candidate.name.clone()),
+            ("table", markdown_table(&header, &rows)),
+        ],
+    )
 }
 
 /// Architecture A as the recognition protocols start from (one epoch a layer when `ctx.quick`).
@@ -330,6 +335,13 @@ pub(super) fn write(ctx: &Context, name: &str, text: &str) -> Result<String> {
     Ok(name.to_string())
 }
 
+/// The words of `cad60-new-person` and `cad60-new-person-b` (prose/cad60-new-person.toml).
+pub const NEW_PERSON_PROSE: &str = include_str!("../prose/cad60-new-person.toml");
+
+pub(super) fn new_person_prose() -> Result<Prose> {
+    Prose::parse(NEW_PERSON_PROSE, "prose/cad60-new-person.toml")
+}
+
 pub(super) fn new_person(
     ctx: &Context,
     id: &str,
@@ -337,6 +349,7 @@ pub(super) fn new_person(
     base: ArchitectureConfig,
     chapter: (&str, &str, &str),
 ) -> Result<Outcome> {
+    let prose = new_person_prose()?;
     let encoding = Encoding::Joints;
     let data = cad60(ctx, encoding)?;
     let test_subject = *subjects(&data.sequences.iter().collect::<Vec<_>>())
@@ -357,9 +370,9 @@ pub(super) fn new_person(
             None
         };
         let persons = subjects(&train);
-        let mut text = format!("# {title} (validation only)\n\n");
+        let mut text = prose.text("validation_title", &[("title", title.to_string())])?;
         if selection.is_some() {
-            text.push_str(&grid_section(&grid, selection.as_ref(), &persons));
+            text.push_str(&grid_section(&grid, selection.as_ref(), &persons)?);
         }
         let chosen = match &selection {
             Some(s) => s.chosen(&grid),
@@ -392,61 +405,55 @@ pub(super) fn new_person(
     let png = format!("{id}-confusion.png");
     r.test.confusion.to_png(
         &ctx.out_dir.join(&png),
-        &if data.real {
-            format!("{title}: person {test_subject} (per decision)")
-        } else {
-            format!("{title}, on synthetic data: test person {test_subject} (per decision)")
-        },
+        &prose.text(
+            if data.real {
+                "confusion_title"
+            } else {
+                "confusion_title_synthetic"
+            },
+            &[
+                ("title", title.to_string()),
+                ("person", test_subject.to_string()),
+            ],
+        )?,
         !data.real,
     )?;
-    let mut text = header(ctx, id, title, &data, encoding);
     let train_persons: Vec<u32> = subjects(&data.sequences.iter().collect::<Vec<_>>())
         .into_iter()
         .filter(|&s| s != test_subject)
         .collect();
-    text.push_str(&grid_section(&grid, r.selection.as_ref(), &train_persons));
-    let _ = writeln!(
-        text,
-        "## New person (train persons {train_persons:?}, test person {test_subject})\n"
-    );
-    let rows = vec![
+    let words = |name: &str| prose.text(name, &[]);
+    let ours = |label: String, m: &Metrics| {
         vec![
-            "chapter".into(),
+            label,
+            pct(m.precision_macro),
+            pct(m.recall_macro),
+            pct(m.f_score),
+            pct(m.accuracy),
+        ]
+    };
+    let mut rows = vec![
+        vec![
+            words("row_chapter")?,
             chapter.0.into(),
             chapter.1.into(),
             chapter.2.into(),
             String::new(),
         ],
         vec![
-            "best peer quoted (Zhu et al.)".into(),
-            "93.8".into(),
-            "94.5".into(),
-            "94.1".into(),
+            words("row_peer")?,
+            words("peer_precision")?,
+            words("peer_recall")?,
+            words("peer_f")?,
             String::new(),
         ],
-        vec![
-            "ours, per frame (per decision)".into(),
-            pct(m.precision_macro),
-            pct(m.recall_macro),
-            pct(m.f_score),
-            pct(m.accuracy),
-        ],
-        vec![
-            format!("ours, per frame, majority of the last {WINDOW_FRAMES} frames"),
-            pct(wm.precision_macro),
-            pct(wm.recall_macro),
-            pct(wm.f_score),
-            pct(wm.accuracy),
-        ],
-        vec![
-            "ours, per sequence (majority of the whole sequence)".into(),
-            pct(sm.precision_macro),
-            pct(sm.recall_macro),
-            pct(sm.f_score),
-            pct(sm.accuracy),
-        ],
+        ours(words("row_frame")?, &m),
+        ours(
+            prose.text("row_window", &[("window", WINDOW_FRAMES.to_string())])?,
+            &wm,
+        ),
+        ours(words("row_sequence")?, &sm),
     ];
-    let mut rows = rows;
     let split_train: Vec<&LabelledSequence> = data
         .sequences
         .iter()
@@ -473,109 +480,44 @@ pub(super) fn new_person(
             b[1].clone(),
             b[2].clone(),
             b[3].clone(),
-            format!("per sequence {}", b[4]),
+            prose.text("baseline_accuracy", &[("accuracy", b[4].clone())])?,
         ]);
     }
-    text.push_str(&markdown_table(
-        &["", "precision", "recall", "F", "accuracy"],
-        &rows,
-    ));
-    let _ = writeln!(
-        text,
-        "\nThe baselines use the same 39 values (no torso scaling, no mirrored copies) and the same split; \
-         the k-NN trains on every training frame. {baseline_note} Baselines took {baseline_seconds:.0} s."
-    );
-    let _ = writeln!(
-        text,
-        "\nMean per-class F1 (per decision): {}. Training on {} frames took {:.1} s (release build, \
-         one thread); the whole protocol {:.0} s. Nodes per layer: {}.\n",
-        pct(m.f1_macro),
-        r.test.train_frames,
-        r.test.train_seconds,
-        total_seconds,
-        r.test
-            .nodes
-            .iter()
-            .map(|(n, c)| format!("{n} {c}"))
-            .collect::<Vec<_>>()
-            .join(", ")
-    );
-    text.push_str(&metrics_table(&m));
-    let _ = writeln!(text, "\n![confusion matrix]({png})\n");
     let prf = |m: &Metrics| {
-        format!(
-            "{} / {} / {}",
-            pct(m.precision_macro),
-            pct(m.recall_macro),
-            pct(m.f_score)
-        )
+        [
+            ("precision", pct(m.precision_macro)),
+            ("recall", pct(m.recall_macro)),
+            ("f", pct(m.f_score)),
+        ]
     };
-    let chapter_prf = format!("{} / {} / {}", chapter.0, chapter.1, chapter.2);
-    let mut rows_out = vec![
-        SummaryRow {
-            protocol: id.into(),
-            measure: "P / R / F, new person, per frame".into(),
-            chapter: chapter_prf.clone(),
-            ours: prf(&m),
-            data: data.source.clone(),
-        },
-        SummaryRow {
-            protocol: id.into(),
-            measure: format!("P / R / F, new person, {WINDOW_FRAMES}-frame majority"),
-            chapter: chapter_prf.clone(),
-            ours: prf(&wm),
-            data: data.source.clone(),
-        },
-        SummaryRow {
-            protocol: id.into(),
-            measure: "P / R / F, new person, per sequence".into(),
-            chapter: chapter_prf,
-            ours: prf(&sm),
-            data: data.source.clone(),
-        },
+    let chapter_prf = [
+        ("chapter_precision", chapter.0.to_string()),
+        ("chapter_recall", chapter.1.to_string()),
+        ("chapter_f", chapter.2.to_string()),
+        ("data", data.source.clone()),
+        ("window", WINDOW_FRAMES.to_string()),
     ];
+    let mut rows_out = Vec::new();
+    for (row, m) in [("frame", &m), ("window", &wm), ("sequence", &sm)] {
+        let values: Vec<(&str, String)> = chapter_prf.iter().cloned().chain(prf(m)).collect();
+        rows_out.push(shared_summary_row(&prose, id, row, &values)?);
+    }
+    let mut lopo_md = String::new();
     let mut lopo_json = serde_json::Value::Null;
     if let Some(l) = &r.lopo {
-        let _ = writeln!(
-            text,
-            "## Leave one person out (the chosen config, all persons)\n\nMean over folds: precision {}, \
-             recall {}, F {} per frame; F {} with the {WINDOW_FRAMES}-frame majority; sequence accuracy {}.\n",
-            pct(l.precision),
-            pct(l.recall),
-            pct(l.f),
-            pct(l.f_window),
-            pct(l.sequence_accuracy)
-        );
-        let rows: Vec<Vec<String>> = l
-            .folds
-            .iter()
-            .map(|(s, f, w, a)| vec![s.to_string(), pct(*f), pct(*w), pct(*a)])
-            .collect();
-        text.push_str(&markdown_table(
-            &[
-                "test person",
-                "F per frame",
-                "F per window",
-                "sequence accuracy",
-            ],
-            &rows,
-        ));
-        text.push_str(
-            "\n(The parameters were chosen with person 4 held out; in the folds that test persons 1-3 the \
-             choice has seen them, so these folds are slightly optimistic.)\n",
-        );
-        rows_out.push(SummaryRow {
-            protocol: id.into(),
-            measure: "F, leave one person out (mean)".into(),
-            chapter: "not reported".into(),
-            ours: pct(l.f),
-            data: data.source.clone(),
-        });
+        lopo_md = lopo_section(&prose, l)?;
+        rows_out.push(shared_summary_row(
+            &prose,
+            id,
+            "leave-one-out",
+            &[("f", pct(l.f)), ("data", data.source.clone())],
+        )?);
         lopo_json = json!({"precision_macro": l.precision, "recall_macro": l.recall, "f_score": l.f,
             "f_score_window": l.f_window, "sequence_accuracy": l.sequence_accuracy,
             "folds": l.folds.iter().map(|(s, f, w, a)| json!({"test_person": s, "f_score": f,
                 "f_score_window": w, "sequence_accuracy": a})).collect::<Vec<_>>()});
     }
+    let mut probes_md = String::new();
     let mut probe_json = serde_json::Value::Null;
     if !ctx.quick {
         let probe_started = Instant::now();
@@ -584,13 +526,50 @@ pub(super) fn new_person(
             &data.classes,
             &split_train,
         )?;
-        let _ = writeln!(
-            text,
-            "{md}\nThe probes took {:.0} s.\n",
-            probe_started.elapsed().as_secs_f64()
-        );
+        probes_md = prose.text(
+            "probes",
+            &[
+                ("probes", md),
+                (
+                    "seconds",
+                    format!("{:.0}", probe_started.elapsed().as_secs_f64()),
+                ),
+            ],
+        )?;
         probe_json = j;
     }
+    let text = prose.report(&[
+        ("header", header(ctx, id, title, &data, encoding)?),
+        (
+            "grid",
+            grid_section(&grid, r.selection.as_ref(), &train_persons)?,
+        ),
+        ("train_persons", format!("{train_persons:?}")),
+        ("test_person", test_subject.to_string()),
+        (
+            "table",
+            markdown_table(&["", "precision", "recall", "F", "accuracy"], &rows),
+        ),
+        ("baseline_note", baseline_note),
+        ("baseline_seconds", format!("{baseline_seconds:.0}")),
+        ("f1", pct(m.f1_macro)),
+        ("train_frames", r.test.train_frames.to_string()),
+        ("train_seconds", format!("{:.1}", r.test.train_seconds)),
+        ("total_seconds", format!("{total_seconds:.0}")),
+        (
+            "nodes",
+            r.test
+                .nodes
+                .iter()
+                .map(|(n, c)| format!("{n} {c}"))
+                .collect::<Vec<_>>()
+                .join(", "),
+        ),
+        ("metrics", metrics_table(&m)),
+        ("png", png.clone()),
+        ("lopo", lopo_md),
+        ("probes", probes_md),
+    ])?;
     let md = write(ctx, &format!("{id}.md"), &text)?;
     Ok(Outcome {
         rows: rows_out,
@@ -621,24 +600,69 @@ pub(super) fn new_person(
     })
 }
 
+/// The leave-one-person-out section of a new-person results file.
+pub(super) fn lopo_section(prose: &Prose, l: &Lopo) -> Result<String> {
+    let rows: Vec<Vec<String>> = l
+        .folds
+        .iter()
+        .map(|(s, f, w, a)| vec![s.to_string(), pct(*f), pct(*w), pct(*a)])
+        .collect();
+    prose.text(
+        "lopo",
+        &[
+            ("precision", pct(l.precision)),
+            ("recall", pct(l.recall)),
+            ("f", pct(l.f)),
+            ("f_window", pct(l.f_window)),
+            ("window", WINDOW_FRAMES.to_string()),
+            ("accuracy", pct(l.sequence_accuracy)),
+            (
+                "table",
+                markdown_table(
+                    &[
+                        "test person",
+                        "F per frame",
+                        "F per window",
+                        "sequence accuracy",
+                    ],
+                    &rows,
+                ),
+            ),
+        ],
+    )
+}
+
+/// The chapter's precision, recall and F for architecture `arch` ("a" or "b") from
+/// prose/cad60-new-person.toml.
+fn chapter_figures(arch: &str) -> Result<[String; 3]> {
+    let prose = new_person_prose()?;
+    Ok([
+        prose.text(&format!("{arch}_precision"), &[])?,
+        prose.text(&format!("{arch}_recall"), &[])?,
+        prose.text(&format!("{arch}_f"), &[])?,
+    ])
+}
+
 /// `cad60-new-person`: architecture A, persons 1-3 train, person 4 tests; also leave-one-person-out.
 pub fn run_cad60(ctx: &Context) -> Result<Outcome> {
+    let [p, r, f] = chapter_figures("a")?;
     new_person(
         ctx,
         "cad60-new-person",
         CAD60_TITLE,
         base_a(ctx),
-        ("91.9", "90.2", "91"),
+        (&p, &r, &f),
     )
 }
 
 /// `cad60-new-person-b`: architecture B on the same split.
 pub fn run_cad60_b(ctx: &Context) -> Result<Outcome> {
+    let [p, r, f] = chapter_figures("b")?;
     new_person(
         ctx,
         "cad60-new-person-b",
         CAD60_B_TITLE,
         base_b(ctx),
-        ("BEE (private): 66.3", "68", "66.8"),
+        (&p, &r, &f),
     )
 }

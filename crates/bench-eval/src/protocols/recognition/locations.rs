@@ -11,6 +11,9 @@ use super::cad60::{base_a, grid_section, header, pct, write};
 use super::*;
 use crate::protocols::recognition_probes::{frame_knn, sequence_linear};
 
+/// The words of `cad60-locations` (prose/cad60-locations.toml).
+pub const LOCATIONS_PROSE: &str = include_str!("../prose/cad60-locations.toml");
+
 /// Title of `cad60-locations`.
 pub const LOCATIONS_TITLE: &str =
     "CAD-60 per location, new person (leave one person out), architecture A";
@@ -308,51 +311,18 @@ pub fn run_cad60_locations(ctx: &Context) -> Result<Outcome> {
     let avg = FoldScores::mean(&per_location);
     let total_seconds = started.elapsed().as_secs_f64();
 
-    let mut text = header(ctx, id, LOCATIONS_TITLE, &data, encoding);
-    let _ = writeln!(
-        text,
-        "## Protocol\n\nEach location is its own classification among its activities (a recording belongs \
-         to every location that lists its activity): {}. New person: leave one person out, tested on \
-         person{} {test_persons:?}{}. Per location, precision and recall per frame are macro over the \
-         location's classes and averaged over the folds; the F is the harmonic mean of those averages; per \
-         recording, the accuracy of the majority of its decisions. The averages are the means over the {} \
-         locations (F again the harmonic mean of the averaged precision and recall).\n",
-        locations
-            .iter()
-            .map(|(l, a)| format!("{l} ({})", a.join(", ")))
-            .collect::<Vec<_>>()
-            .join("; "),
-        if test_persons.len() > 1 { "s" } else { "" },
-        if ctx.quick {
-            " (quick: only the fold of the chapter's test person)"
-        } else {
-            ""
-        },
-        tasks.len()
-    );
-    let _ = writeln!(
-        text,
-        "**Configuration: one, fixed for every location and fold.** It is the choice of \
-         `cad60-new-person`'s model selection, run once here: the same grid and readout grid, scored by \
-         leave-one-training-person-out on the chapter's split's training persons {choosers:?} over all {} \
-         classes (the section below). It was not re-chosen per location or fold (20 selections would be too \
-         slow). In the fold{} that test{} person{} {:?} the choice has seen the test person (slightly \
-         optimistic); the fold that tests person {split_test} never took part in it.\n",
-        data.classes.len(),
-        if choosers.len() > 1 { "s" } else { "" },
-        if choosers.len() > 1 { "" } else { "s" },
-        if choosers.len() > 1 { "s" } else { "" },
-        choosers
-    );
-    text.push_str(&grid_section(&grid, selection.as_ref(), &choosers));
-    let _ = writeln!(
-        text,
-        "## Results per location (means over the folds)\n\nPer frame: precision / recall / F (macro over \
-         the location's classes); per recording: accuracy. The baselines use the same 39 values, the same \
-         locations and the same folds: a frame 5-NN (standardised) with a per-recording majority, and a \
-         sequence-level logistic regression (mean/std/min/max/3 segment means; its L2 penalty chosen by \
-         leave-one-training-person-out inside each fold's training persons).\n"
-    );
+    let prose = Prose::parse(LOCATIONS_PROSE, "prose/cad60-locations.toml")?;
+    let words = |name: &str| prose.text(name, &[]);
+    let location_list = locations
+        .iter()
+        .map(|(l, a)| {
+            prose.text(
+                "location",
+                &[("name", l.to_string()), ("activities", a.join(", "))],
+            )
+        })
+        .collect::<Result<Vec<_>>>()?
+        .join("; ");
     let prf = |p: f64, r: f64, f: f64| format!("{} / {} / {}", pct(p), pct(r), pct(f));
     let row = |name: &str, s: &FoldScores| {
         vec![
@@ -364,16 +334,14 @@ pub fn run_cad60_locations(ctx: &Context) -> Result<Outcome> {
             pct(s.linear_sequence_accuracy),
         ]
     };
+    let count = [("count", tasks.len().to_string())];
     let mut rows: Vec<Vec<String>> = tasks
         .iter()
         .zip(&per_location)
         .map(|(t, s)| row(&t.name, s))
         .collect();
-    rows.push(row(
-        &format!("**average over the {} locations**", tasks.len()),
-        &avg,
-    ));
-    text.push_str(&markdown_table(
+    rows.push(row(&prose.text("average_row", &count)?, &avg));
+    let table = markdown_table(
         &[
             "location",
             "hierarchy P / R / F per frame",
@@ -383,51 +351,35 @@ pub fn run_cad60_locations(ctx: &Context) -> Result<Outcome> {
             "logistic per recording",
         ],
         &rows,
-    ));
-    let _ = writeln!(
-        text,
-        "\n## Beside the chapter and its peers\n\n{}",
-        markdown_table(
-            &["", "precision", "recall", "F"],
-            &[
-                vec![
-                    "chapter (its single 13-class new-person split)".into(),
-                    "91.9".into(),
-                    "90.2".into(),
-                    "91".into()
-                ],
-                vec![
-                    "best peer the chapter quotes (Zhu et al.; per location)".into(),
-                    "93.8".into(),
-                    "94.5".into(),
-                    "94.1".into()
-                ],
-                vec![
-                    "ours, hierarchy, per frame, average over the locations".into(),
-                    pct(avg.precision),
-                    pct(avg.recall),
-                    pct(avg.f)
-                ],
-                vec![
-                    "ours, frame 5-NN, per frame, average over the locations".into(),
-                    pct(avg.knn_precision),
-                    pct(avg.knn_recall),
-                    pct(avg.knn_f)
-                ],
-            ]
-        )
     );
-    text.push_str(
-        "\nWhich protocol each number is comparable to: the chapter's 91.9 / 90.2 / 91 come from its single \
-         new-person split over all 13 classes (persons 1-3 train, person 4 tests), so they compare with \
-         `cad60-new-person`, not with this table; the peers' numbers the chapter quotes (best 93.8 / 94.5 / \
-         94.1) come from this per-location protocol (leave one person out, averaged over the 5 locations), \
-         so they compare with the averages above. Per-location classification is easier (3-4 classes, and \
-         the location is given), so the two protocols' numbers are not interchangeable.\n\n",
-    );
-    let _ = writeln!(
-        text,
-        "## Folds\n\nHierarchy F per frame / per-recording accuracy, per location and test person:\n"
+    let beside = markdown_table(
+        &["", "precision", "recall", "F"],
+        &[
+            vec![
+                words("row_chapter")?,
+                words("chapter_precision")?,
+                words("chapter_recall")?,
+                words("chapter_f")?,
+            ],
+            vec![
+                words("row_peer")?,
+                words("peer_precision")?,
+                words("peer_recall")?,
+                words("peer_f")?,
+            ],
+            vec![
+                words("row_hierarchy")?,
+                pct(avg.precision),
+                pct(avg.recall),
+                pct(avg.f),
+            ],
+            vec![
+                words("row_knn")?,
+                pct(avg.knn_precision),
+                pct(avg.knn_recall),
+                pct(avg.knn_f),
+            ],
+        ],
     );
     let fold_header: Vec<String> = std::iter::once("location".to_string())
         .chain(test_persons.iter().map(|p| format!("person {p} left out")))
@@ -445,56 +397,74 @@ pub fn run_cad60_locations(ctx: &Context) -> Result<Outcome> {
         })
         .collect();
     let fold_header: Vec<&str> = fold_header.iter().map(String::as_str).collect();
-    text.push_str(&markdown_table(&fold_header, &fold_rows));
-    let _ = writeln!(
-        text,
-        "\nRecordings per location: {}. The whole protocol took {total_seconds:.0} s.",
-        tasks
-            .iter()
-            .map(|t| format!("{} {}", t.name, t.sequences.len()))
-            .collect::<Vec<_>>()
-            .join(", ")
-    );
+    let text = prose.report(&[
+        ("header", header(ctx, id, LOCATIONS_TITLE, &data, encoding)?),
+        ("locations", location_list),
+        (
+            "tested",
+            words(if test_persons.len() > 1 {
+                "tested_many"
+            } else {
+                "tested_one"
+            })?,
+        ),
+        ("test_persons", format!("{test_persons:?}")),
+        (
+            "quick",
+            if ctx.quick {
+                words("quick")?
+            } else {
+                String::new()
+            },
+        ),
+        ("count", tasks.len().to_string()),
+        ("choosers", format!("{choosers:?}")),
+        ("classes", data.classes.len().to_string()),
+        (
+            "seen",
+            words(if choosers.len() > 1 {
+                "seen_many"
+            } else {
+                "seen_one"
+            })?,
+        ),
+        ("split_test", split_test.to_string()),
+        ("grid", grid_section(&grid, selection.as_ref(), &choosers)?),
+        ("table", table),
+        ("beside", beside),
+        ("folds", markdown_table(&fold_header, &fold_rows)),
+        (
+            "recordings",
+            tasks
+                .iter()
+                .map(|t| format!("{} {}", t.name, t.sequences.len()))
+                .collect::<Vec<_>>()
+                .join(", "),
+        ),
+        ("total_seconds", format!("{total_seconds:.0}")),
+    ])?;
     let md = write(ctx, &format!("{id}.md"), &text)?;
-    let measure = |what: &str| {
-        format!(
-            "{what}, average over the {} locations, leave one person out{}",
-            tasks.len(),
-            if ctx.quick { " (quick: one fold)" } else { "" }
-        )
-    };
-    let rows_out = vec![
-        SummaryRow {
-            protocol: id.into(),
-            measure: measure("P / R / F per frame, hierarchy"),
-            chapter:
-                "best peer 93.8 / 94.5 / 94.1 (chapter 91.9 / 90.2 / 91 is on its 13-class split)"
-                    .into(),
-            ours: prf(avg.precision, avg.recall, avg.f),
-            data: data.source.clone(),
-        },
-        SummaryRow {
-            protocol: id.into(),
-            measure: measure("accuracy per recording, hierarchy"),
-            chapter: "not reported".into(),
-            ours: pct(avg.sequence_accuracy),
-            data: data.source.clone(),
-        },
-        SummaryRow {
-            protocol: id.into(),
-            measure: measure(
-                "baselines: frame 5-NN P / R / F per frame; per recording 5-NN majority, logistic",
-            ),
-            chapter: "not reported".into(),
-            ours: format!(
-                "{}; {}, {}",
-                prf(avg.knn_precision, avg.knn_recall, avg.knn_f),
-                pct(avg.knn_sequence_accuracy),
-                pct(avg.linear_sequence_accuracy)
-            ),
-            data: data.source.clone(),
-        },
-    ];
+    let rows_out = prose.summary(&[
+        ("count", tasks.len().to_string()),
+        (
+            "quick",
+            if ctx.quick {
+                prose.text("summary_quick", &[])?
+            } else {
+                String::new()
+            },
+        ),
+        ("precision", pct(avg.precision)),
+        ("recall", pct(avg.recall)),
+        ("f", pct(avg.f)),
+        ("accuracy", pct(avg.sequence_accuracy)),
+        ("knn_precision", pct(avg.knn_precision)),
+        ("knn_recall", pct(avg.knn_recall)),
+        ("knn_f", pct(avg.knn_f)),
+        ("knn_accuracy", pct(avg.knn_sequence_accuracy)),
+        ("linear_accuracy", pct(avg.linear_sequence_accuracy)),
+        ("data", data.source.clone()),
+    ])?;
     Ok(Outcome {
         rows: rows_out,
         files: vec![md],

@@ -49,7 +49,6 @@
 //!   ([`run_cad60_locations`]).
 //! - Without the real dataset a protocol runs on `features::synth` sequences and says so in every row.
 
-use std::fmt::Write as _;
 use std::time::Instant;
 
 use anyhow::{Context as _, Result};
@@ -61,6 +60,7 @@ use hierarchy::ArchitectureConfig;
 use ndarray::Array2;
 use serde_json::json;
 
+use super::prose::{Prose, Values};
 use super::{markdown_table, try_parallel_map, Context, Outcome, SummaryRow};
 use crate::metrics::Metrics;
 use datasets::{self, Sequence};
@@ -88,6 +88,27 @@ pub const UI_PRMD_TITLE: &str = "UI-PRMD 10 movements, cross-subject, architectu
 pub const MSR_TITLE: &str = "MSR Action3D AS1-AS3, cross-subject, architecture A";
 /// Title of `utkinect`.
 pub const UTK_TITLE: &str = "UTKinect-Action3D, leave one subject out, architecture A";
+
+/// The words the recognition protocols share (prose/recognition.toml): the header, the data sets'
+/// notes, the parameter choice and the readout.
+pub const PROSE: &str = include_str!("../prose/recognition.toml");
+
+pub(super) fn prose() -> Result<Prose> {
+    Prose::parse(PROSE, "prose/recognition.toml")
+}
+
+/// The summary row `row` of a data file that several protocols share, for the protocol `id` (a filled
+/// row names the data file's protocol).
+pub(super) fn shared_summary_row(
+    prose: &Prose,
+    id: &str,
+    row: &str,
+    values: &Values<'_>,
+) -> Result<SummaryRow> {
+    let mut r = prose.summary_row(row, values)?;
+    r.protocol = id.into();
+    Ok(r)
+}
 
 /// The pose encoding.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -192,10 +213,7 @@ pub(super) fn synthetic(
     Ok(Data {
         classes,
         sequences,
-        source: format!(
-            "synthetic (features::synth, seed {}, 4 subjects, 8 actions; the real data set was not found)",
-            ctx.seed
-        ),
+        source: prose()?.text("source_synthetic", &[("seed", ctx.seed.to_string())])?,
         real: false,
         notes: vec![],
     })
@@ -210,27 +228,29 @@ pub fn cad60(ctx: &Context, encoding: Encoding) -> Result<Data> {
     let keep = |l: &str| l != "still" && !l.eq_ignore_ascii_case("unlabeled");
     let (classes, sequences) = prepare(&ds.sequences, encoding, &keep)?;
     let frames: usize = sequences.iter().map(|s| s.poses.nrows()).sum();
+    let prose = prose()?;
     let mut notes = vec![
-        format!(
-            "{} sequences, {frames} frames, {} classes (12 activities + random).",
-            sequences.len(),
-            classes.len()
-        ),
-        "\"still\" is left out: the chapter (after Sung et al. 2011) evaluates the 12 activities plus \
-         random; still is a neutral pose with no activity in it."
-            .to_string(),
-        "Person 3's brushing-teeth take (0511130138) is missing from this copy: brushing teeth is trained \
-         from persons 1 and 2 only, and in the leave-one-person-out fold that tests person 3 the class has \
-         no test sample and is left out of that fold's macro means (not counted as 0)."
-            .to_string(),
+        prose.text(
+            "cad60_counts",
+            &[
+                ("sequences", sequences.len().to_string()),
+                ("frames", frames.to_string()),
+                ("classes", classes.len().to_string()),
+            ],
+        )?,
+        prose.text("cad60_still", &[])?,
+        prose.text("cad60_brushing", &[])?,
     ];
     for s in &ds.skipped {
-        notes.push(format!("skipped {}: {}", s.file, s.reason));
+        notes.push(prose.text(
+            "skipped_file",
+            &[("file", s.file.clone()), ("reason", s.reason.clone())],
+        )?);
     }
     Ok(Data {
         classes,
         sequences,
-        source: "CAD-60 (real)".into(),
+        source: prose.text("cad60_source", &[])?,
         real: true,
         notes,
     })
@@ -305,9 +325,125 @@ mod tests {
             readout: (1, 5),
             scores: vec![vec![v(0.5), v(0.75), v(0.25)]],
         };
-        let text = readout_section(&candidate, &sel);
+        let text = readout_section(&candidate, &sel).unwrap();
         assert!(text.contains("(chosen)"), "{text}");
         assert!(text.contains("departure from the chapter"), "{text}");
         assert!(text.contains("chosen k 1, w 5"), "{text}");
+    }
+
+    /// Every placeholder of the shared text (prose/recognition.toml), of prose/cad60-new-person.toml and
+    /// of the skipped protocols' text that a quick run on synthetic data reaches is given a value and
+    /// every value is used: the cheapest protocols run (architecture B decides every 10th frame; MSR and
+    /// UTKinect are skipped without their folders), and their rows name them. The other recognition
+    /// protocols take minutes in a debug build; their text is checked by running them.
+    #[test]
+    fn the_synthetic_runs_fill_their_text() {
+        let dir = tempfile::tempdir().unwrap();
+        let ctx = Context {
+            datasets: None,
+            out_dir: dir.path().to_path_buf(),
+            quick: true,
+            seed: 3,
+            verbose: false,
+            progress: Default::default(),
+        };
+        type Run = fn(&Context) -> Result<Outcome>;
+        let runs: [(&str, Run, &str); 3] = [
+            (
+                "cad60-new-person-b",
+                run_cad60_b,
+                "| chapter | BEE (private): 66.3 | 68 | 66.8 |  |",
+            ),
+            (
+                "msr-action3d",
+                run_msr,
+                "Skipped: no `msr-action3d/` folder under SOM_DATASETS (not set).",
+            ),
+            (
+                "utkinect",
+                run_utkinect,
+                "Skipped: no `utkinect/` folder under SOM_DATASETS (not set).",
+            ),
+        ];
+        for (id, run, line) in runs {
+            let out = run(&ctx).unwrap();
+            let md = std::fs::read_to_string(dir.path().join(format!("{id}.md"))).unwrap();
+            assert!(md.contains(line), "{id}: {md}");
+            assert!(!out.rows.is_empty() && out.rows.iter().all(|r| r.protocol == id));
+        }
+        let md = std::fs::read_to_string(dir.path().join("cad60-new-person-b.md")).unwrap();
+        assert!(md.starts_with(
+            "# CAD-60 new person, architecture B (Section 3.2) (on SYNTHETIC data)\n\n- Command: "
+        ));
+        assert!(md.contains("## New person (train persons [1, 2, 3], test person 4)"));
+    }
+
+    /// The fragments that only real data or a full run reach, filled as the code fills them (the
+    /// leave-one-person-out section from a made-up result).
+    #[test]
+    fn the_fragments_of_real_and_full_runs_fill_their_text() {
+        let lopo = Lopo {
+            precision: 0.5,
+            recall: 0.25,
+            f: 0.375,
+            f_window: 0.5,
+            sequence_accuracy: 1.0,
+            folds: vec![(1, 0.5, 0.5, 1.0), (2, 0.25, 0.5, 1.0)],
+        };
+        let new_person = new_person_prose().unwrap();
+        let md = lopo_section(&new_person, &lopo).unwrap();
+        assert!(
+            md.contains("precision 50.0, recall 25.0, F 37.5 per frame; F 50.0 with the 45-frame")
+        );
+        assert!(md.contains("| 2 | 25.0 | 50.0 | 100.0 |"), "{md}");
+        let v = |names: &[&'static str]| -> Vec<(&'static str, String)> {
+            names.iter().map(|n| (*n, "x".to_string())).collect()
+        };
+        let files = [
+            (
+                prose().unwrap(),
+                vec![
+                    ("cad60_source", v(&[])),
+                    ("cad60_counts", v(&["sequences", "frames", "classes"])),
+                    ("cad60_still", v(&[])),
+                    ("cad60_brushing", v(&[])),
+                    ("skipped_file", v(&["file", "reason"])),
+                ],
+            ),
+            (
+                new_person,
+                vec![
+                    ("probes", v(&["probes", "seconds"])),
+                    ("confusion_title", v(&["title", "person"])),
+                    ("confusion_title_synthetic", v(&["title", "person"])),
+                    ("validation_title", v(&["title"])),
+                ],
+            ),
+            (
+                Prose::parse(LOCATIONS_PROSE, "cad60-locations").unwrap(),
+                vec![("tested_many", v(&[])), ("seen_one", v(&[]))],
+            ),
+            (
+                Prose::parse(CROSS_SUBJECT_PROSE, "cross-subject").unwrap(),
+                vec![
+                    ("ui_prmd_source", v(&[])),
+                    ("ui_prmd_note", v(&["repetitions", "movements"])),
+                    ("ui_prmd_split", v(&[])),
+                    ("msr_source", v(&[])),
+                    ("msr_note", v(&["set"])),
+                    ("msr_split", v(&[])),
+                    ("msr_measure", v(&["set", "measure"])),
+                    ("utk_source", v(&[])),
+                    ("utk_split", v(&[])),
+                ],
+            ),
+        ];
+        for (prose, fragments) in files {
+            for (name, values) in fragments {
+                prose
+                    .text(name, &values)
+                    .unwrap_or_else(|e| panic!("{name}: {e:#}"));
+            }
+        }
     }
 }

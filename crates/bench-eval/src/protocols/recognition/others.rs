@@ -2,11 +2,22 @@
 
 use super::*;
 
+/// The words of `cad60-gwr-vs-gng` (prose/cad60-gwr-vs-gng.toml).
+pub const GWR_GNG_PROSE: &str = include_str!("../prose/cad60-gwr-vs-gng.toml");
+
+/// The words of `ui-prmd-recognition`, `msr-action3d` and `utkinect` (prose/cross-subject.toml).
+pub const CROSS_SUBJECT_PROSE: &str = include_str!("../prose/cross-subject.toml");
+
+fn cross_subject_prose() -> Result<Prose> {
+    Prose::parse(CROSS_SUBJECT_PROSE, "prose/cross-subject.toml")
+}
+
 /// `cad60-gwr-vs-gng`: architecture A with GWR and with GNG layers, on joints and on the body model; the
 /// new-person split, each with the preset parameters (GWR) or Fritzke's defaults (GNG), no tuning.
 pub fn run_gwr_vs_gng(ctx: &Context) -> Result<Outcome> {
     let id = "cad60-gwr-vs-gng";
-    let mut text = String::new();
+    let prose = Prose::parse(GWR_GNG_PROSE, "prose/cad60-gwr-vs-gng.toml")?;
+    let mut head = String::new();
     let mut rows = Vec::new();
     let mut table = Vec::new();
     let mut json_rows = Vec::new();
@@ -15,12 +26,8 @@ pub fn run_gwr_vs_gng(ctx: &Context) -> Result<Outcome> {
     let mut real = false;
     for encoding in [Encoding::Joints, Encoding::BodyModel] {
         let data = cad60(ctx, encoding)?;
-        if text.is_empty() {
-            text = header(ctx, id, GWR_GNG_TITLE, &data, encoding);
-            text = text.replace(
-                &format!("- Encoding: {}\n", encoding.name()),
-                "- Encodings: 39-value joints and the body model\n",
-            );
+        if head.is_empty() {
+            head = header_with(ctx, id, GWR_GNG_TITLE, &data, prose.text("encodings", &[])?)?;
             source = data.source.clone();
             real = data.real;
         }
@@ -79,24 +86,22 @@ pub fn run_gwr_vs_gng(ctx: &Context) -> Result<Outcome> {
                 String::new(),
             ]);
         }
-        baseline_notes.push(format!("{}: {note}", encoding.name()));
+        baseline_notes.push(prose.text(
+            "baseline_note",
+            &[("encoding", encoding.name().to_string()), ("note", note)],
+        )?);
         json_rows.push(json!({"encoding": encoding.name(), "baselines": bj}));
-        rows.push(SummaryRow {
-            protocol: id.into(),
-            measure: format!("accuracy GWR / GNG, {}", encoding.name()),
-            chapter: "94 / 89 (KT data, private)".into(),
-            ours: format!("{} / {}", pct(f[0]), pct(f[1])),
-            data: data.source.clone(),
-        });
+        rows.push(prose.summary_row(
+            "accuracy",
+            &[
+                ("encoding", encoding.name().to_string()),
+                ("gwr", pct(f[0])),
+                ("gng", pct(f[1])),
+                ("data", data.source.clone()),
+            ],
+        )?);
     }
-    let _ = writeln!(
-        text,
-        "New-person split (last person tests). Architecture A with the preset parameters, training \
-         subsampled (layer 1 every 4th frame, higher layers every 2nd); GNG layers take the same node caps \
-         with Fritzke's defaults and one insertion every 100 inputs. The chapter's 94% against 89% was \
-         measured on its private KT data.\n"
-    );
-    text.push_str(&markdown_table(
+    let table = markdown_table(
         &[
             "encoding",
             "layers",
@@ -108,10 +113,12 @@ pub fn run_gwr_vs_gng(ctx: &Context) -> Result<Outcome> {
             "nodes",
         ],
         &table,
-    ));
-    for n in &baseline_notes {
-        let _ = writeln!(text, "\n{n}");
-    }
+    );
+    let text = prose.report(&[
+        ("header", head),
+        ("table", table),
+        ("notes", baseline_notes.concat()),
+    ])?;
     let md = write(ctx, &format!("{id}.md"), &text)?;
     Ok(Outcome {
         rows,
@@ -130,9 +137,8 @@ pub(super) fn cross_subject(
     test_subjects: &dyn Fn(u32) -> bool,
     extra: &str,
 ) -> Result<Outcome> {
+    let prose = cross_subject_prose()?;
     let encoding = Encoding::Joints;
-    let mut text = header(ctx, id, title, &data, encoding);
-    text.push_str(extra);
     let all: Vec<&LabelledSequence> = data.sequences.iter().collect();
     let train: Vec<&LabelledSequence> = all
         .iter()
@@ -163,12 +169,14 @@ pub(super) fn cross_subject(
         let selection = select(ctx, std::slice::from_ref(&preset), &data.classes, &train)?;
         let chosen = selection.chosen(std::slice::from_ref(&preset));
         let config = chosen.config.clone();
-        let _ = writeln!(
-            readout_text,
-            "Architecture {arch}, readout chosen by leave-one-training-subject-out over subjects \
-             {persons:?}. {}",
-            readout_section(&preset, &selection)
-        );
+        readout_text.push_str(&prose.text(
+            "readout",
+            &[
+                ("arch", arch.to_string()),
+                ("persons", format!("{persons:?}")),
+                ("section", readout_section(&preset, &selection)?),
+            ],
+        )?);
         let e = evaluate(&config, &data.classes, &train, &test)?;
         let m = e.confusion.metrics();
         let sm = e.sequence_confusion.metrics();
@@ -184,13 +192,17 @@ pub(super) fn cross_subject(
             pct(sm.accuracy),
             format!("{:.1}", e.train_seconds),
         ]);
-        rows.push(SummaryRow {
-            protocol: id.into(),
-            measure: format!("F per decision / sequence accuracy, architecture {arch}"),
-            chapter: "not reported".into(),
-            ours: format!("{} / {}", pct(m.f_score), pct(sm.accuracy)),
-            data: data.source.clone(),
-        });
+        rows.push(shared_summary_row(
+            &prose,
+            id,
+            "architecture",
+            &[
+                ("arch", arch.to_string()),
+                ("f", pct(m.f_score)),
+                ("accuracy", pct(sm.accuracy)),
+                ("data", data.source.clone()),
+            ],
+        )?);
         metrics.push(
             json!({"architecture": arch, "per_decision": metrics_json(&m),
             "per_sequence": metrics_json(&sm), "config_toml": config.to_toml_string(),
@@ -207,13 +219,7 @@ pub(super) fn cross_subject(
         row.push(String::new());
         table.push(row);
     }
-    text.push_str(
-        "Preset layer parameters (not tuned), training on every 2nd frame at layer 1; only the readout \
-         (k nearest top nodes, window of w frames; see below) is chosen, on the training subjects only. \
-         The chapter reports no number on this data. The baselines (same features, same split) are \
-         described in `recognition_probes.rs`.\n\n",
-    );
-    text.push_str(&markdown_table(
+    let table = markdown_table(
         &[
             "architecture",
             "precision",
@@ -223,12 +229,14 @@ pub(super) fn cross_subject(
             "train s",
         ],
         &table,
-    ));
-    let _ = writeln!(text, "\n{note}");
-    let _ = writeln!(
-        text,
-        "\n## Readout choice (training subjects only)\n\n{readout_text}"
     );
+    let text = prose.report(&[
+        ("header", header(ctx, id, title, &data, encoding)?),
+        ("split", extra.to_string()),
+        ("table", table),
+        ("note", note),
+        ("readouts", readout_text),
+    ])?;
     metrics.push(json!({"baselines": baseline_json}));
     let md = write(ctx, &format!("{id}.md"), &text)?;
     Ok(Outcome {
@@ -242,20 +250,23 @@ pub(super) fn cross_subject(
 /// `ui-prmd-recognition`: the 10 movements (correct and incorrect repetitions), subjects 1-7 train,
 /// 8-10 test.
 pub fn run_ui_prmd(ctx: &Context) -> Result<Outcome> {
+    let prose = cross_subject_prose()?;
     let data = match ctx.dataset_dir(datasets::DatasetId::UiPrmd) {
         Some(dir) => {
             let ds = datasets::ui_prmd::load(&dir)
                 .with_context(|| format!("loading {}", dir.display()))?;
             let (classes, sequences) = prepare(&ds.sequences, Encoding::Joints, &|_| true)?;
             Data {
-                notes: vec![format!(
-                    "{} repetitions (correct and incorrect), {} movements.",
-                    sequences.len(),
-                    classes.len()
-                )],
+                notes: vec![prose.text(
+                    "ui_prmd_note",
+                    &[
+                        ("repetitions", sequences.len().to_string()),
+                        ("movements", classes.len().to_string()),
+                    ],
+                )?],
                 classes,
                 sequences,
-                source: "UI-PRMD Kinect (real)".into(),
+                source: prose.text("ui_prmd_source", &[])?,
                 real: true,
             }
         }
@@ -264,12 +275,15 @@ pub fn run_ui_prmd(ctx: &Context) -> Result<Outcome> {
     // The synthetic stand-in has fewer subjects than UI-PRMD's ten: its last subject tests.
     let last_subject = data.sequences.iter().map(|s| s.subject).max().unwrap_or(0);
     let (first_test, split) = if data.real {
-        (
-            8,
-            "- Split: subjects 1-7 train, 8-10 test (cross-subject).\n\n".to_string(),
-        )
+        (8, prose.text("ui_prmd_split", &[])?)
     } else {
-        (last_subject, format!("- Split: synthetic subjects below {last_subject} train, subject {last_subject} tests (cross-subject).\n\n"))
+        (
+            last_subject,
+            prose.text(
+                "ui_prmd_split_synthetic",
+                &[("last", last_subject.to_string())],
+            )?,
+        )
     };
     cross_subject(
         ctx,
@@ -291,21 +305,31 @@ pub(super) fn skipped(ctx: &Context, id: &str, title: &str, folder: &str) -> Res
                 .display()
                 .to_string())
     ));
-    let text =
-        format!(
-        "# {title}\n\n- Command: `{}`\n\nSkipped: no `{folder}/` folder under SOM_DATASETS{}.\n",
-        ctx.command(id),
-        if ctx.datasets.is_some() { "" } else { " (not set)" }
-    );
+    let prose = cross_subject_prose()?;
+    let text = prose.text(
+        "skipped",
+        &[
+            ("title", title.to_string()),
+            ("cmd", ctx.command(id)),
+            ("folder", folder.to_string()),
+            (
+                "not_set",
+                if ctx.datasets.is_some() {
+                    String::new()
+                } else {
+                    prose.text("skipped_not_set", &[])?
+                },
+            ),
+        ],
+    )?;
     let md = write(ctx, &format!("{id}.md"), &text)?;
     Ok(Outcome {
-        rows: vec![SummaryRow {
-            protocol: id.into(),
-            measure: title.into(),
-            chapter: "not reported".into(),
-            ours: "skipped".into(),
-            data: format!("no {folder}/ folder"),
-        }],
+        rows: vec![shared_summary_row(
+            &prose,
+            id,
+            "skipped",
+            &[("title", title.to_string()), ("folder", folder.to_string())],
+        )?],
         files: vec![md],
         metrics: json!({"protocol": id, "skipped": true}),
     })
@@ -319,6 +343,7 @@ pub fn run_msr(ctx: &Context) -> Result<Outcome> {
     };
     let ds =
         datasets::msr_action3d::load(&dir).with_context(|| format!("loading {}", dir.display()))?;
+    let prose = cross_subject_prose()?;
     let sets: [(&str, [u32; 8]); 3] = [
         ("AS1", [2, 3, 5, 6, 10, 13, 18, 20]),
         ("AS2", [1, 4, 7, 8, 9, 11, 12, 14]),
@@ -348,9 +373,9 @@ pub fn run_msr(ctx: &Context) -> Result<Outcome> {
         let data = Data {
             classes,
             sequences,
-            source: "MSR Action3D (real)".into(),
+            source: prose.text("msr_source", &[])?,
             real: true,
-            notes: vec![format!("action set {name}")],
+            notes: vec![prose.text("msr_note", &[("set", name.to_string())])?],
         };
         let sub_id = format!("{id}-{}", name.to_lowercase());
         let o = cross_subject(
@@ -359,13 +384,16 @@ pub fn run_msr(ctx: &Context) -> Result<Outcome> {
             MSR_TITLE,
             data,
             &|s| s % 2 == 0,
-            "- Split: odd subjects train, even subjects test.\n\n",
+            &prose.text("msr_split", &[])?,
         )?;
-        rows.extend(o.rows.into_iter().map(|mut r| {
+        for mut r in o.rows {
             r.protocol = id.into();
-            r.measure = format!("{name}: {}", r.measure);
-            r
-        }));
+            r.measure = prose.text(
+                "msr_measure",
+                &[("set", name.to_string()), ("measure", r.measure)],
+            )?;
+            rows.push(r);
+        }
         files.extend(o.files);
         metrics.push(o.metrics);
     }
@@ -385,10 +413,11 @@ pub fn run_utkinect(ctx: &Context) -> Result<Outcome> {
     let ds =
         datasets::utkinect::load(&dir).with_context(|| format!("loading {}", dir.display()))?;
     let (classes, sequences) = prepare(&ds.sequences, Encoding::Joints, &|_| true)?;
+    let prose = cross_subject_prose()?;
     let data = Data {
         classes,
         sequences,
-        source: "UTKinect-Action3D (real)".into(),
+        source: prose.text("utk_source", &[])?,
         real: true,
         notes: vec![],
     };
@@ -399,6 +428,6 @@ pub fn run_utkinect(ctx: &Context) -> Result<Outcome> {
         UTK_TITLE,
         data,
         &|s| s > 5,
-        "- Split: subjects 1-5 train, 6-10 test (the common cross-subject split).\n\n",
+        &prose.text("utk_split", &[])?,
     )
 }
