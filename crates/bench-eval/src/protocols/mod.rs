@@ -415,7 +415,7 @@ pub fn markdown_table(header: &[&str], rows: &[Vec<String>]) -> String {
 /// share (header, data notes, parameter choice, readout), `cad60-new-person` is shared with
 /// `cad60-new-person-b`, and `cross-subject` holds the words of `ui-prmd-recognition`, `msr-action3d`
 /// and `utkinect`.
-pub const PROSE: [(&str, &str); 9] = [
+pub const PROSE: [(&str, &str); 10] = [
     ("iris-gng-vs-gwr", iris::PROSE),
     ("deep-silhouettes", deep::SILHOUETTES_PROSE),
     ("continual", continual::PROSE),
@@ -425,6 +425,7 @@ pub const PROSE: [(&str, &str); 9] = [
     ("cad60-locations", recognition::LOCATIONS_PROSE),
     ("cad60-gwr-vs-gng", recognition::GWR_GNG_PROSE),
     ("cross-subject", recognition::CROSS_SUBJECT_PROSE),
+    ("ui-prmd-assessment", assessment::PROSE),
 ];
 
 #[cfg(test)]

@@ -14,15 +14,6 @@ pub struct Described {
     pub source: &'static str,
 }
 
-/// Where UI-PRMD's incorrect executions are documented to go wrong, per movement: nowhere in the sources
-/// this project has (the staged dataset folder, whose `PROVENANCE.md` names a data-only snapshot without a
-/// readme, and the dataset notes, which name the movements and the correct / incorrect folders only). The
-/// data paper (Vakanski et al., Data 2018) is cited for the data, but its text is not part of the project,
-/// so nothing is transcribed from memory: every movement is listed as without a description.
-pub const UI_PRMD_SOURCES_SEARCHED: &str = "the staged UI-PRMD folder (`PROVENANCE.md`: GitHub \
-    niemasd/UI-PRMD-Analysis, commit 2c5bf13, data files only, no readme) and the dataset notes \
-    (`docs/datasets.md` of the shared project docs: movement names, file layout, correct and incorrect folders)";
-
 /// The synthetic substitute's mistakes, from the generator that makes them ([`features::synth`]).
 pub fn described_synthetic(mistake: Mistake) -> Described {
     const SOURCE: &str =
@@ -56,8 +47,8 @@ pub fn described_synthetic(mistake: Mistake) -> Described {
     }
 }
 
-/// The documented mistake of a tested incorrect repetition, if any (none for UI-PRMD, see
-/// [`UI_PRMD_SOURCES_SEARCHED`]).
+/// The documented mistake of a tested incorrect repetition, if any (none for UI-PRMD: the sources this
+/// project has describe none, see `no_description_real` in prose/ui-prmd-assessment.toml).
 pub fn described(real: bool, movement: u32, repetition: u32) -> Option<Described> {
     if real {
         None
@@ -68,12 +59,14 @@ pub fn described(real: bool, movement: u32, repetition: u32) -> Option<Described
 
 /// The localisation table: for the single-subject incorrect repetitions flagged by f_Omega (calibrated
 /// threshold), per movement, how often the localisation ranks each joint group first, the joint named most
-/// often, and, where a documentation describes the mistake, how often the first group is a described one.
+/// often, and, where a documentation describes the mistake, how often the first group is a described one;
+/// the notes under the table follow it.
 pub(super) fn localisation_table(
+    prose: &Prose,
     single: &[Tested],
     data: &ExerciseData,
     movements: &[u32],
-) -> (String, serde_json::Value) {
+) -> Result<(String, serde_json::Value)> {
     let mut rows = Vec::new();
     let mut json_rows = Vec::new();
     let mut without = Vec::new();
@@ -207,20 +200,7 @@ pub(super) fn localisation_table(
             "agreement": agree,
         }));
     }
-    let mut text = String::from(
-        "### Localisation (which body part the feedback blames)\n\n\
-         For every single-subject incorrect repetition that f_Omega flags (calibrated threshold), the joint group \
-         with the largest share of sum f_j^2 over the detected mistake (of several runs, the one with the most \
-         f^2; without a run long enough, the window of the peak windowed f) is ranked first ([`assess::localise`]). \
-         Per movement: how often each group is first, the joint named most often, and where a documentation \
-         describes what the incorrect executions do wrong, how often the first group is a described one. \
-         The shares are of the hip-relative error: a joint far from the hips (a hand) moves most when the trunk \
-         bends or leans, so a trunk mistake can be ranked on an arm (on the synthetic shoulder abduction, the \
-         leaning trunk is ranked on the raised arm). The \"scaled\" columns rank the groups after dividing each \
-         f_j by the joint's calibrated threshold (the 99th percentile of its f_j over held-out correct frames, \
-         [`assess::localise_scaled`]): how unusual each joint's error is for that joint, rather than its size.\n\n",
-    );
-    text.push_str(&markdown_table(
+    let mut text = markdown_table(
         &[
             "movement",
             "flagged incorrect",
@@ -234,55 +214,62 @@ pub(super) fn localisation_table(
             "source of the description",
         ],
         &rows,
-    ));
-    let localised: Vec<&str> = single
-        .iter()
-        .filter(|t| movements.contains(&t.movement) && !t.correct && t.score > t.threshold)
-        .filter_map(|t| t.located.as_deref())
-        .collect();
+    );
+    text.push_str(&on_arms_note(prose, single, movements)?);
+    if all_checked > 0 {
+        let share = |n: usize| format!("{:.2}", n as f64 / all_checked as f64);
+        text.push_str(&prose.text(
+            "agreement",
+            &[
+                ("hits", all_hits.to_string()),
+                ("checked", all_checked.to_string()),
+                ("share", share(all_hits)),
+                ("hits_scaled", all_hits_scaled.to_string()),
+                ("share_scaled", share(all_hits_scaled)),
+            ],
+        )?);
+    }
+    if data.real {
+        text.push_str(&prose.text("no_description_real", &[])?);
+    }
+    if !without.is_empty() {
+        text.push_str(&prose.text("without_description", &[("movements", without.join(", "))])?);
+    }
+    Ok((
+        text,
+        json!({"rows": json_rows, "agree": all_hits, "agree_scaled": all_hits_scaled, "described": all_checked,
+            "without_description": without}),
+    ))
+}
+
+/// The note on how often an arm is ranked first (the trunk's mistakes can be): plain and scaled, over the
+/// flagged incorrect repetitions of every movement; empty when none is localised.
+fn on_arms_note(prose: &Prose, single: &[Tested], movements: &[u32]) -> Result<String> {
+    let flagged = || {
+        single
+            .iter()
+            .filter(|t| movements.contains(&t.movement) && !t.correct && t.score > t.threshold)
+    };
+    let localised: Vec<&str> = flagged().filter_map(|t| t.located.as_deref()).collect();
+    if localised.is_empty() {
+        return Ok(String::new());
+    }
     let on_arms = localised.iter().filter(|g| g.ends_with(" arm")).count();
-    let on_arms_scaled = single
-        .iter()
-        .filter(|t| movements.contains(&t.movement) && !t.correct && t.score > t.threshold)
+    let on_arms_scaled = flagged()
         .filter(|t| t.located.is_some())
         .filter_map(|t| t.located_scaled.as_deref())
         .filter(|g| g.ends_with(" arm"))
         .count();
-    if !localised.is_empty() {
-        text.push_str(&format!(
-            "\nOver all movements an arm is ranked first for {on_arms} of {} localised repetitions ({:.2}); \
-             scaled, for {on_arms_scaled} ({:.2}).\n",
-            localised.len(),
-            on_arms as f64 / localised.len() as f64,
-            on_arms_scaled as f64 / localised.len() as f64
-        ));
-    }
-    if all_checked > 0 {
-        text.push_str(&format!(
-            "\nOverall the first group is a described one for {all_hits} of {all_checked} localised repetitions ({:.2}); \
-             scaled, for {all_hits_scaled} ({:.2}).\n",
-            all_hits as f64 / all_checked as f64,
-            all_hits_scaled as f64 / all_checked as f64
-        ));
-    }
-    if data.real {
-        text.push_str(&format!(
-            "\nNo description of what UI-PRMD's incorrect executions do wrong was found in {UI_PRMD_SOURCES_SEARCHED}. \
-             The data paper (Vakanski, Jun, Paul, Baker 2018, Data 3(1)) is cited for the data, but its text is not \
-             part of this project, and no description is written from memory; so no agreement is measured on \
-             UI-PRMD, and the table shows only where the feedback points.\n"
-        ));
-    }
-    if !without.is_empty() {
-        text.push_str(&format!(
-            "\nMovements without a description: {}.\n",
-            without.join(", ")
-        ));
-    }
-    (
-        text,
-        json!({"rows": json_rows, "agree": all_hits, "agree_scaled": all_hits_scaled, "described": all_checked,
-            "without_description": without}),
+    let share = |n: usize| format!("{:.2}", n as f64 / localised.len() as f64);
+    prose.text(
+        "on_arms",
+        &[
+            ("on_arms", on_arms.to_string()),
+            ("localised", localised.len().to_string()),
+            ("share", share(on_arms)),
+            ("on_arms_scaled", on_arms_scaled.to_string()),
+            ("share_scaled", share(on_arms_scaled)),
+        ],
     )
 }
 
@@ -359,7 +346,7 @@ mod tests {
             row(5, true, 2.0, Some("left arm")),
             row(7, false, 2.0, None),
         ];
-        let (text, json) = localisation_table(&tested, &data, &[1, 2]);
+        let (text, json) = localisation_table(&prose().unwrap(), &tested, &data, &[1, 2]).unwrap();
         assert_eq!(json["agree"], 2, "{json}");
         assert_eq!(json["described"], 3, "{json}");
         // Scaled, every row says head and trunk: only the trunk lean agrees.
@@ -378,7 +365,7 @@ mod tests {
             "{text}"
         );
         let real = ExerciseData { real: true, ..data };
-        let (text, json) = localisation_table(&tested, &real, &[2]);
+        let (text, json) = localisation_table(&prose().unwrap(), &tested, &real, &[2]).unwrap();
         assert_eq!(json["described"], 0);
         assert!(text.contains("No description of what UI-PRMD"), "{text}");
     }
@@ -408,7 +395,7 @@ mod tests {
             too_low.len()
         );
         assert!(on_arm + 1 >= too_low.len(), "{on_arm} of {}", too_low.len());
-        let (text, json) = localisation_table(&single, &data, &[2]);
+        let (text, json) = localisation_table(&prose().unwrap(), &single, &data, &[2]).unwrap();
         let flagged = single
             .iter()
             .filter(|t| !t.correct && t.score > t.threshold && t.located.is_some())

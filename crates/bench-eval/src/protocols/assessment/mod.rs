@@ -26,7 +26,8 @@ use plotters::prelude::*;
 use serde::Serialize;
 use serde_json::json;
 
-use super::{markdown_table, Context, Outcome, SummaryRow};
+use super::prose::Prose;
+use super::{markdown_table, Context, Outcome};
 use crate::plot::{ensure_font, FONT_FAMILY};
 use datasets;
 

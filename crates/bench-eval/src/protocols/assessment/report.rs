@@ -2,6 +2,13 @@
 
 use super::*;
 
+/// The words of the results file (prose/ui-prmd-assessment.toml).
+pub const PROSE: &str = include_str!("../prose/ui-prmd-assessment.toml");
+
+pub(super) fn prose() -> Result<Prose> {
+    Prose::parse(PROSE, "prose/ui-prmd-assessment.toml")
+}
+
 /// Writes the results file, plots and metrics of a run from its tested repetitions (also used by the
 /// `assess_report` example to rewrite a report from a run's JSON).
 #[allow(clippy::too_many_arguments)]
@@ -15,7 +22,7 @@ pub fn report(
     (single_seconds, multi_seconds): (f64, f64),
     picture_files: Vec<String>,
 ) -> Result<Outcome> {
-    let (data, movements) = (data, movements);
+    let prose = prose()?;
     let multi: Vec<Tested> = with_enrolment
         .iter()
         .filter(|t| t.enrolled == 0)
@@ -25,22 +32,8 @@ pub fn report(
     let enrol_file = format!("{ID}-enrolment.png");
     enrolment_plot(&ctx.out_dir.join(&enrol_file), &enrol_rows, !data.real)?;
     let fixed = params.detection.threshold;
-    let (single_text, single_json) = table(
-        "Single-subject (3-fold cross-validation over each person's correct repetitions)",
-        single,
-        data,
-        movements,
-        &CHAPTER_SINGLE,
-        fixed,
-    );
-    let (multi_text, multi_json) = table(
-        "Multi-subject (train on the other people's correct repetitions)",
-        &multi,
-        data,
-        movements,
-        &CHAPTER_MULTI,
-        fixed,
-    );
+    let (single_text, single_json) = table(single, data, movements, fixed);
+    let (multi_text, multi_json) = table(&multi, data, movements, fixed);
     let roc_file = format!("{ID}-roc.png");
     roc_plot(
         &ctx.out_dir.join(&roc_file),
@@ -63,68 +56,42 @@ pub fn report(
     let m1b = stats(&all_multi, true, fixed);
     let params_toml =
         toml::to_string(&params).unwrap_or_else(|e| format!("(not serialisable: {e})"));
-    let mut text = format!(
-        "# {TITLE}{}\n\n- Command: `{}`\n- Seed: {}\n- Data: {}{}\n- Time: single-subject {:.0} s ({} repetitions tested), multi-subject {:.0} s ({} tested), release build.\n\n",
-        if data.real { "" } else { " (on SYNTHETIC data)" },
-        ctx.command(ID),
-        ctx.seed,
-        data.source,
-        if ctx.quick && data.real { " (quick: movement 1, people 1-3 only)" } else { "" },
-        single_seconds,
-        single.len(),
-        multi_seconds,
-        multi.len(),
-    );
-    text.push_str(&format!(
-        "## Summary\n\n| setting | f | TPR | TNR | PPV | AUC |\n| --- | --- | --- | --- | --- | --- |\n\
-         | single-subject | f_Omega | {} | {} | {} | {} |\n| single-subject | f_b | {} | {} | {} | {} |\n\
-         | multi-subject | f_Omega | {} | {} | {} | {} |\n| multi-subject | f_b | {} | {} | {} | {} |\n\n",
-        fmt(s1.calibrated.tpr()), fmt(s1.calibrated.tnr()), fmt(s1.calibrated.ppv()), fmt(s1.auc),
-        fmt(s1b.calibrated.tpr()), fmt(s1b.calibrated.tnr()), fmt(s1b.calibrated.ppv()), fmt(s1b.auc),
-        fmt(m1.calibrated.tpr()), fmt(m1.calibrated.tnr()), fmt(m1.calibrated.ppv()), fmt(m1.auc),
-        fmt(m1b.calibrated.tpr()), fmt(m1b.calibrated.tnr()), fmt(m1b.calibrated.ppv()), fmt(m1b.auc),
-    ));
-    text.push_str(METHOD);
-    text.push_str(&training_text(params));
-    text.push_str(&shortfalls(&all_single, &m1, &enrol_rows));
-    text.push_str("\n## Tables\n\n");
-    text.push_str(&single_text);
-    text.push('\n');
-    text.push_str(&multi_text);
-    text.push_str(&format!(
-        "\n### Enrolment (a new person: the multi-subject model plus k of their correct repetitions)\n\n\
-         Per person and movement, the model trained on the other nine people enrols the person's first k correct \
-         repetitions (their observed poses join the learned trajectories; the threshold becomes the factor \
-         calibrated for k by simulated enrolment of held-out *training* people, times the person's own level, \
-         the mean leave-one-out score of the k enrolled repetitions) and tests the person's other 10 - k correct \
-         repetitions and all 10 incorrect ones. k = 0 is the multi-subject setting above. Goal: k = 3 at TPR \
-         and TNR >= 0.90 (mean over the movements).\n\n{enrol_text}\n![enrolment]({enrol_file})\n"
-    ));
-    let (local_text, local_json) = localisation_table(single, data, movements);
-    text.push('\n');
-    text.push_str(&local_text);
-    text.push_str("\n## Calibration percentile\n\nThe calibrated threshold at other percentiles of the same held-out correct \
-        *training* scores (each model's own; 100 is the correct-only rule, which the main rows use only where no \
-        cut separates correct from incorrect training repetitions). Still chosen without any test repetition.\n\n");
-    text.push_str(&sweep_table(single, &multi));
-    text.push_str(&format!(
-        "\n## ROC\n\n![ROC curves]({roc_file})\n\nOver one global threshold on the raw score (peak windowed f); \
-         the \"AUC (rel.)\" column divides each score by its model's calibrated threshold first.\n\n"
-    ));
-    if !picture_files.is_empty() {
-        text.push_str("## Pictures\n\nMovement 1, person 1: a held-out correct repetition and an incorrect one, \
-            six frames from start to end (red: joints in a detected mistake whose own feedback is above their \
-            threshold; violet, fading: the learned continuation for the next 30 steps, drawn around the \
-            current hip centre). GIFs of the whole repetitions beside them.\n\n");
-        for f in &picture_files {
-            if f.ends_with(".png") {
-                text.push_str(&format!("![{f}]({f})\n\n"));
-            } else {
-                text.push_str(&format!("- [{f}]({f})\n"));
-            }
-        }
-    }
-    text.push_str(&format!("\n## Parameters\n\n```toml\n{params_toml}```\n"));
+    let (local_text, local_json) = localisation_table(&prose, single, data, movements)?;
+    let note = |on: bool, name: &str| -> Result<String> {
+        Ok(if on {
+            prose.text(name, &[])?
+        } else {
+            String::new()
+        })
+    };
+    let text = prose.report(&[
+        ("title", TITLE.to_string()),
+        ("synthetic", note(!data.real, "synthetic")?),
+        ("cmd", ctx.command(ID)),
+        ("seed", ctx.seed.to_string()),
+        ("data", data.source.clone()),
+        ("quick", note(ctx.quick && data.real, "quick")?),
+        ("single_seconds", format!("{single_seconds:.0}")),
+        ("single_tested", single.len().to_string()),
+        ("multi_seconds", format!("{multi_seconds:.0}")),
+        ("multi_tested", multi.len().to_string()),
+        ("single_omega", summary_cells(&s1)),
+        ("single_baseline", summary_cells(&s1b)),
+        ("multi_omega", summary_cells(&m1)),
+        ("multi_baseline", summary_cells(&m1b)),
+        ("training", training_text(&prose, params)?),
+        ("goals", shortfalls(&prose, &all_single, &m1, &enrol_rows)?),
+        ("source", data.source.clone()),
+        ("single_table", single_text),
+        ("multi_table", multi_text),
+        ("enrolment_table", enrol_text),
+        ("enrolment_file", enrol_file),
+        ("localisation", local_text),
+        ("percentiles", sweep_table(single, &multi)),
+        ("roc_file", roc_file),
+        ("pictures", pictures_section(&prose, &picture_files)?),
+        ("params", params_toml),
+    ])?;
     crate::output::write_file(&ctx.out_dir.join(format!("{ID}.md")), &text)?;
     // The results folder gets the tables' numbers (small enough to commit); every tested repetition (some
     // 16,000 records on UI-PRMD, megabytes) goes only to `bench-eval run ui-prmd-assessment --json FILE`,
@@ -150,39 +117,25 @@ pub fn report(
     let mut metrics = summary;
     metrics["single_subject"]["tested"] = json!(single);
     metrics["enrolment"]["tested"] = json!(with_enrolment);
-    let data_name = if data.real {
-        "UI-PRMD (real)".to_string()
-    } else {
-        "synthetic squats".to_string()
-    };
-    let rows = vec![
-        SummaryRow {
-            protocol: ID.into(),
-            measure: "single-subject f_Omega TPR / TNR / PPV".into(),
-            chapter: "0.97-1 / 1 / 1".into(),
-            ours: format!(
-                "{} / {} / {} (AUC {})",
-                fmt(s1.calibrated.tpr()),
-                fmt(s1.calibrated.tnr()),
-                fmt(s1.calibrated.ppv()),
-                fmt(s1.auc)
-            ),
-            data: data_name.clone(),
+    let data_name = prose.text(
+        if data.real {
+            "data_real"
+        } else {
+            "data_synthetic"
         },
-        SummaryRow {
-            protocol: ID.into(),
-            measure: "multi-subject f_Omega TPR / TNR / PPV".into(),
-            chapter: "0.99-1 / 0-0.33 / 0.56-0.80".into(),
-            ours: format!(
-                "{} / {} / {} (AUC {})",
-                fmt(m1.calibrated.tpr()),
-                fmt(m1.calibrated.tnr()),
-                fmt(m1.calibrated.ppv()),
-                fmt(m1.auc)
-            ),
-            data: data_name,
-        },
-    ];
+        &[],
+    )?;
+    let rows = prose.summary(&[
+        ("single_tpr", fmt(s1.calibrated.tpr())),
+        ("single_tnr", fmt(s1.calibrated.tnr())),
+        ("single_ppv", fmt(s1.calibrated.ppv())),
+        ("single_auc", fmt(s1.auc)),
+        ("multi_tpr", fmt(m1.calibrated.tpr())),
+        ("multi_tnr", fmt(m1.calibrated.tnr())),
+        ("multi_ppv", fmt(m1.calibrated.ppv())),
+        ("multi_auc", fmt(m1.auc)),
+        ("data", data_name),
+    ])?;
     Ok(Outcome {
         rows,
         files,
@@ -215,9 +168,55 @@ pub(super) fn tnr_at_tpr(tested: &[&Tested], which: Which, tpr: f64) -> Option<f
         })
 }
 
-/// The goals of issue 11, checked against this run's numbers, with what limits them and what was tried.
-pub(super) fn shortfalls(single: &[&Tested], multi: &RowStats, enrol: &[EnrolRow]) -> String {
-    let mut text = String::from("\n## Goals\n\n");
+/// The summary table's cells of one setting and feedback: TPR, TNR, PPV and AUC.
+fn summary_cells(s: &RowStats) -> String {
+    [
+        s.calibrated.tpr(),
+        s.calibrated.tnr(),
+        s.calibrated.ppv(),
+        s.auc,
+    ]
+    .map(fmt)
+    .join(" | ")
+}
+
+/// The pictures section with a line per file (an image for a PNG, a link otherwise); empty without
+/// pictures.
+fn pictures_section(prose: &Prose, picture_files: &[String]) -> Result<String> {
+    if picture_files.is_empty() {
+        return Ok(String::new());
+    }
+    let files: String = picture_files
+        .iter()
+        .map(|f| {
+            if f.ends_with(".png") {
+                format!("![{f}]({f})\n\n")
+            } else {
+                format!("- [{f}]({f})\n")
+            }
+        })
+        .collect();
+    prose.text("pictures", &[("files", files)])
+}
+
+/// "met." or "not met.".
+fn met(prose: &Prose, met: bool) -> Result<String> {
+    prose.text(if met { "met" } else { "not_met" }, &[])
+}
+
+/// The goals of issue 11, checked against this run's numbers, with what limits them (the lines on the
+/// single-subject and the enrolment goal; the report goes on with what was tried).
+pub(super) fn shortfalls(
+    prose: &Prose,
+    single: &[&Tested],
+    multi: &RowStats,
+    enrol: &[EnrolRow],
+) -> Result<String> {
+    Ok(single_subject_goal(prose, single)? + &enrolment_goal(prose, multi, enrol)?)
+}
+
+/// The single-subject goal: TPR and TNR >= 0.97 with f_Omega ahead of f_b.
+fn single_subject_goal(prose: &Prose, single: &[&Tested]) -> Result<String> {
     let so = stats_of(single, Which::Omega, f64::INFINITY);
     let sb = stats_of(single, Which::Baseline, f64::INFINITY);
     let (tpr, tnr) = (
@@ -234,121 +233,124 @@ pub(super) fn shortfalls(single: &[&Tested], multi: &RowStats, enrol: &[EnrolRow
     );
     let ahead = d_auc >= 0.005 && d_tnr >= 0.005;
     let standing = if ahead {
-        "ahead of f_b".to_string()
+        prose.text("ahead", &[])?
     } else {
-        format!("not ahead of f_b (differences {d_auc:+.3} in AUC, {d_tnr:+.3} in TNR at TPR 0.97)")
+        prose.text(
+            "not_ahead",
+            &[
+                ("d_auc", format!("{d_auc:+.3}")),
+                ("d_tnr", format!("{d_tnr:+.3}")),
+            ],
+        )?
     };
-    text.push_str(&format!(
-        "- Single-subject (goal TPR and TNR >= 0.97, f_Omega ahead of f_b): {} TPR {tpr:.2}, TNR {tnr:.2} \
-         (f_b {} / {}); AUC f_Omega {} against f_b {} (relative to each model's threshold {} against {}); TNR at \
-         TPR 0.97 over one global threshold {} against {}. f_Omega is {standing}. The threshold is the cut \
-         between held-out correct and held-out incorrect *training* scores of the person; the rule before it, \
-         the largest held-out correct score, gave TPR 0.97 and TNR 0.90 (f_b 0.97 / 0.91) on this data and \
-         seed (commit 6dfa99c): with 6-7 held-out correct repetitions, about one correct test repetition in \
-         8 scores above their largest. What limits the cut: it is placed on 6-7 correct and 6-7 incorrect \
-         scores of one person, so where a movement's incorrect executions are close to the correct ones \
-         (inline lunge, shoulder extension: the lowest oracle TNR) it misses both ways. The trajectory score \
-         compares poses only (motion is speed-dependent), so f_Omega's motion stream enters only through the \
-         trajectory G^I learned; its trajectories and the baseline network's are almost the same path, hence \
-         the near tie.\n",
-        if tpr >= 0.97 && tnr >= 0.97 && ahead { "met." } else { "not met." },
-        fmt(sb.calibrated.tpr()),
-        fmt(sb.calibrated.tnr()),
-        fmt(so.auc),
-        fmt(sb.auc),
-        fmt(so.auc_relative),
-        fmt(sb.auc_relative),
-        fmt(to),
-        fmt(tb),
-    ));
-    let at3 = enrol.iter().find(|r| r.0 == 3 && r.1 == "f_Omega");
-    match at3 {
-        Some(&(_, _, t3, n3, a3)) => text.push_str(&format!(
-            "- Enrolment (goal k = 3 at TPR and TNR >= 0.90, mean over the movements): {} TPR {t3:.2}, TNR {n3:.2} \
-             (relative AUC {a3:.2}). Without enrolment (k = 0, the multi-subject setting) TPR {}, TNR {} at the \
-             threshold calibrated on held-out people: between people the correct executions differ as much as \
-             a mistake does. The enrolled person's own repetitions as references, and a threshold relative to \
-             their own level, recover most of the ranking (relative AUC {a3:.2} at k = 3). The factor is the \
-             cut between the correct and the incorrect score / level ratios of every simulated enrolment of the \
-             held-out training people; the rule before it, the largest correct ratio, gave TPR 0.77 and TNR \
-             0.96 at k = 3 (commit 6dfa99c): set by the least consistent training person, it kept TNR above \
-             the goal and TPR paid for it. What limits the cut: one factor for every person, while how far a \
-             person's mistakes lie above their own level differs between people.\n",
-            if t3 >= 0.9 && n3 >= 0.9 { "met." } else { "not met." },
-            fmt(multi.calibrated.tpr()),
-            fmt(multi.calibrated.tnr()),
-        )),
-        None => text.push_str("- Enrolment: not run.\n"),
-    }
-    text.push_str(
-        "- Tried on the single-subject folds of this data (harness `crates/assess/examples/assess_explore.rs`, \
-         all 2,000 repetitions, seed 7; calibrated threshold = largest held-out score): peak windowed f over 8 \
-         frames (TPR 0.90 / TNR 0.90, AUC 0.95, relative AUC 0.94), over 24 frames (0.95 / 0.91, 0.96, 0.97; \
-         kept for the per-frame rule), mean f over the repetition (0.93 / 0.91, 0.92, 0.96), 90th percentile of f \
-         (0.84 / 0.90), fraction of frames above the 95th percentile of training frames (0.89 / 0.92, 0.95), \
-         DTW to the G^I trajectories on pose and motion (0.96 / 0.90, 0.94, 0.97), the same with the motion \
-         time-normalised by the length ratio (0.96 / 0.90), DTW on the pose half (0.97 / 0.90, 0.96, 0.98; kept), \
-         DTW to the raw training repetitions instead of the learned trajectories (0.96 / 0.90, 0.93, 0.97). \
-         Torso-length scaling: no change on one person (DTW pose 0.97 / 0.90, AUC 0.96, relative 0.98; peak \
-         f 0.88 / 0.90), not kept. Threshold rules on the same held-out scores: max x 1.1 (0.97 / 0.95), max x 1.2 \
-         (0.95 / 0.965), mean + 2 sd (0.97 / 0.93), max x (max / second largest) (0.93 / 0.94), log-normal \
-         mean + 2 sd (0.96 / 0.94): each trades one rate for the other; the margin stays 1 (fixed before these \
-         runs) rather than be picked on test results.\n",
-    );
-    text
-}
-
-/// The method's line on training effort: the epochs and the convergence rule.
-fn training_text(params: &AssessParams) -> String {
-    let rule = match params.convergence {
-        None => "every epoch is trained".to_string(),
-        Some(t) => format!(
-            "a network stops earlier when an epoch lowers its online quantization error (the mean distance \
-             to its BMU before each update, on the training rows) by less than {:.0} % of the previous \
-             epoch's (`AssessParams::convergence`, a rule on the training data, fixed before it was \
-             measured; on movement 1 it took the protocol's CPU time from 179 s to 129 s, one thread, with \
-             every TPR and TNR within 0.02: `examples/assess_cost.rs` with CONV=none and CONV=0.01)",
-            t * 100.0
-        ),
-    };
-    format!(
-        "- Training: at most {} epochs for G^P and G^M and {} for G^I and the baseline network; {rule}.\n",
-        params.layer1_epochs, params.integration_epochs
+    prose.text(
+        "goal_single",
+        &[
+            ("met", met(prose, tpr >= 0.97 && tnr >= 0.97 && ahead)?),
+            ("tpr", format!("{tpr:.2}")),
+            ("tnr", format!("{tnr:.2}")),
+            ("tpr_b", fmt(sb.calibrated.tpr())),
+            ("tnr_b", fmt(sb.calibrated.tnr())),
+            ("auc", fmt(so.auc)),
+            ("auc_b", fmt(sb.auc)),
+            ("auc_rel", fmt(so.auc_relative)),
+            ("auc_rel_b", fmt(sb.auc_relative)),
+            ("tnr97", fmt(to)),
+            ("tnr97_b", fmt(tb)),
+            ("standing", standing),
+        ],
     )
 }
 
-pub(super) const METHOD: &str = "## Method\n\n\
-- Architecture (crate `assess`): GWR G^P on 39-value hip-relative poses of the 13 common joints, GWR G^M on \
-their frame-to-frame differences, Gamma-GWR G^I (K = 1, the chapter's context rule, so c_j learns the Omega \
-that preceded w_j) on Omega_t = [w_P, 0.5 w_M], trained on correct repetitions only. Each stream is centred and \
-divided by its total standard deviation on the training data (stored in the model). Baseline f_b: a Gamma-GWR \
-on the pose BMU weights alone.\n\
-- Feedback f(t) = ||x_t - p(Omega_{t-1})|| with p from Eq. 12. x_t is the observed normalised pose and motion \
-(not the BMU weights): with layer 1 trained on correct poses only, the BMU of a wrong pose is a correct \
-prototype, which hides the mistake (`FeedbackInput::BmuWeights` keeps the literal rule). Per frame, a mistake \
-is f above the threshold for 24 consecutive frames (0.8 s; the chapter's 100 frames are longer than most \
-UI-PRMD repetitions, 28-179 frames); the \"peak f\" rows score a repetition by its peak windowed f.\n\
-- Repetition score (the main rows, `RepetitionScore::Trajectory`): a time-normalised comparison with the learned \
-trajectories. For every training repetition the model stores the path G^I learned along it (the pose half of \
-its G^I BMU weights, frame by frame; for f_b the baseline network's BMU weights). A repetition's observed \
-normalised poses are aligned to each stored path by dynamic time warping, and its score is the smallest mean \
-distance along the warping path: the same path through pose space at any speed gives the same score.\n\
-- Thresholds: calibrated on *training* repetitions only. The training repetitions are split into 3 inner \
-folds (by person in the multi-subject case); models trained on two folds score the third fold's correct \
-repetitions and the incorrect training repetitions of the same fold (single-subject: the person's incorrect \
-repetitions of the two other outer folds, never a tested one; multi-subject: the other people's incorrect \
-repetitions). The threshold is the cut that best separates the held-out correct from the held-out incorrect \
-scores (the largest TPR + TNR over the cuts, ties to the widest gap on a log scale, at the gap's geometric \
-midpoint: `assess::separating_threshold`, `AssessmentModel::fit_with`); the networks never learn an incorrect \
-repetition. Without incorrect training repetitions, or where no cut separates, the threshold is the largest \
-held-out correct score (margin 1), the only rule of the runs before this one. The fixed f_T = 0.7 is a \
-threshold on f, reported for the peak f rows. The \"oracle\" column is the best TNR any global threshold \
-reaches at TPR >= 0.95 on the test scores, an upper bound for comparison only.\n\
-- Enrolment (`AssessmentModel::enrol`, `bench-eval assess-train --enrol FILE...`): the new person's k correct \
-repetitions join the stored paths as their observed normalised poses; the networks and the normalisation are \
-not changed. The person's threshold is a factor times their own level (the mean leave-one-out score of the k \
-enrolled repetitions; for k = 1 its score against the learned paths). The factor for each k = 1..5 is \
-calibrated in the same by-person inner folds: each held-out training person's first k correct repetitions are \
-enrolled, their other correct repetitions and their incorrect ones are scored, each divided by the level, and \
-the factor is the cut that best separates the two sets of ratios (without incorrect repetitions: the largest \
-correct ratio). The model file records whom it was enrolled for.\n";
+/// The enrolment goal: k = 3 at TPR and TNR >= 0.90, mean over the movements.
+fn enrolment_goal(prose: &Prose, multi: &RowStats, enrol: &[EnrolRow]) -> Result<String> {
+    let Some(&(_, _, t3, n3, a3)) = enrol.iter().find(|r| r.0 == 3 && r.1 == "f_Omega") else {
+        return prose.text("enrolment_not_run", &[]);
+    };
+    prose.text(
+        "goal_enrolment",
+        &[
+            ("met", met(prose, t3 >= 0.9 && n3 >= 0.9)?),
+            ("tpr", format!("{t3:.2}")),
+            ("tnr", format!("{n3:.2}")),
+            ("auc_rel", format!("{a3:.2}")),
+            ("tpr_0", fmt(multi.calibrated.tpr())),
+            ("tnr_0", fmt(multi.calibrated.tnr())),
+        ],
+    )
+}
+
+/// The method's line on training effort: the epochs and the convergence rule.
+fn training_text(prose: &Prose, params: &AssessParams) -> Result<String> {
+    let rule = match params.convergence {
+        None => prose.text("training_every_epoch", &[])?,
+        Some(t) => prose.text(
+            "training_convergence",
+            &[("percent", format!("{:.0}", t * 100.0))],
+        )?,
+    };
+    prose.text(
+        "training",
+        &[
+            ("layer1_epochs", params.layer1_epochs.to_string()),
+            ("integration_epochs", params.integration_epochs.to_string()),
+            ("rule", rule),
+        ],
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The fragments that a quick synthetic run does not reach (real data, every epoch trained, no
+    /// enrolment, the goals' other verdicts, no description found), filled as the code fills them.
+    #[test]
+    fn the_fragments_of_real_and_full_runs_fill_their_text() {
+        let prose = prose().unwrap();
+        let mut params = AssessParams::protocol(7, true);
+        params.convergence = None;
+        let line = training_text(&prose, &params).unwrap();
+        assert!(
+            line.ends_with("baseline network; every epoch is trained.\n"),
+            "{line}"
+        );
+        let multi = stats_of(&[], Which::Omega, f64::INFINITY);
+        assert_eq!(
+            enrolment_goal(&prose, &multi, &[]).unwrap(),
+            "- Enrolment: not run.\n"
+        );
+        let v = |names: &[&'static str]| -> Vec<(&'static str, String)> {
+            names.iter().map(|n| (*n, "x".to_string())).collect()
+        };
+        for (name, values) in [
+            ("quick", v(&[])),
+            ("data_real", v(&[])),
+            ("met", v(&[])),
+            ("not_met", v(&[])),
+            ("ahead", v(&[])),
+            ("not_ahead", v(&["d_auc", "d_tnr"])),
+            ("no_description_real", v(&[])),
+            ("without_description", v(&["movements"])),
+            ("pictures", v(&["files"])),
+            (
+                "on_arms",
+                v(&[
+                    "on_arms",
+                    "localised",
+                    "share",
+                    "on_arms_scaled",
+                    "share_scaled",
+                ]),
+            ),
+            (
+                "agreement",
+                v(&["hits", "checked", "share", "hits_scaled", "share_scaled"]),
+            ),
+        ] {
+            prose
+                .text(name, &values)
+                .unwrap_or_else(|e| panic!("{name}: {e:#}"));
+        }
+    }
+}

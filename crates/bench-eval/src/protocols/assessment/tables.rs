@@ -224,42 +224,13 @@ pub(super) fn confusion_cells(c: &Confusion) -> Vec<String> {
     ]
 }
 
-/// The chapter's rows (powerlifting, private data): (exercise, f, TP, FN, TN, FP, TPR, TNR, PPV).
-pub(super) const CHAPTER_SINGLE: [(&str, &str, [&str; 7]); 6] = [
-    ("E1", "f_b", ["35", "10", "33", "0", "0.77", "1", "1"]),
-    ("E1", "f_Omega", ["35", "2", "41", "0", "0.97", "1", "1"]),
-    ("E2", "f_b", ["24", "0", "20", "0", "1", "1", "1"]),
-    ("E2", "f_Omega", ["24", "0", "20", "0", "1", "1", "1"]),
-    ("E3", "f_b", ["63", "0", "26", "0", "1", "1", "1"]),
-    ("E3", "f_Omega", ["63", "0", "26", "0", "1", "1", "1"]),
-];
-pub(super) const CHAPTER_MULTI: [(&str, &str, [&str; 7]); 6] = [
-    (
-        "E1",
-        "f_b",
-        ["326", "1", "7", "151", "0.99", "0.04", "0.68"],
-    ),
-    (
-        "E1",
-        "f_Omega",
-        ["328", "1", "13", "143", "0.99", "0.08", "0.70"],
-    ),
-    ("E2", "f_b", ["127", "2", "0", "121", "0.98", "0", "0.51"]),
-    ("E2", "f_Omega", ["139", "0", "0", "111", "1", "0", "0.56"]),
-    ("E3", "f_b", ["123", "0", "8", "41", "1", "0.16", "0.75"]),
-    (
-        "E3",
-        "f_Omega",
-        ["126", "0", "15", "31", "1", "0.33", "0.80"],
-    ),
-];
-
+/// Our table of a setting (the chapter's is the results file's text): per movement and over all, each
+/// feedback's counts and rates at the calibrated threshold, AUCs, the fixed f_T's rates (peak f rows) and
+/// the oracle TNR.
 pub(super) fn table(
-    title: &str,
     tested: &[Tested],
     data: &ExerciseData,
     movements: &[u32],
-    chapter: &[(&str, &str, [&str; 7])],
     fixed_threshold: f64,
 ) -> (String, serde_json::Value) {
     let header = [
@@ -312,25 +283,10 @@ pub(super) fn table(
             json_rows.push(json!({"movement": name, "feedback": label, "stats": s}));
         }
     }
-    let mut text = format!(
-        "### {title}\n\nOurs ({}; calibrated threshold unless marked fixed):\n\n",
-        data.source
-    );
-    text.push_str(&markdown_table(&header, &rows));
-    text.push_str("\nThe chapter's (3 powerlifting exercises, 17 athletes, private data; f_T = 0.7 over 100 frames):\n\n");
-    let chapter_rows: Vec<Vec<String>> = chapter
-        .iter()
-        .map(|(e, f, cells)| {
-            let mut r = vec![e.to_string(), f.to_string()];
-            r.extend(cells.iter().map(|c| c.to_string()));
-            r
-        })
-        .collect();
-    text.push_str(&markdown_table(
-        &["exercise", "f", "TP", "FN", "TN", "FP", "TPR", "TNR", "PPV"],
-        &chapter_rows,
-    ));
-    (text, serde_json::Value::Array(json_rows))
+    (
+        markdown_table(&header, &rows),
+        serde_json::Value::Array(json_rows),
+    )
 }
 
 pub(super) fn sweep_table(single: &[Tested], multi: &[Tested]) -> String {
