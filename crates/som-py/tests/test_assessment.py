@@ -102,7 +102,8 @@ def test_ctrl_c_interrupts_a_long_training(ctrl_c):
     import time
 
     many = [squat(r) for r in range(12)]
-    slow = {"layer1_epochs": 400, "integration_epochs": 400}
+    # Every epoch is trained (no convergence rule, which would stop after a few), so the training lasts.
+    slow = {"layer1_epochs": 400, "integration_epochs": 400, "convergence": None}
     start = time.perf_counter()
     ctrl_c(0.5)
     with pytest.raises(KeyboardInterrupt):
