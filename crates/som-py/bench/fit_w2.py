@@ -45,19 +45,29 @@ def w2_runs(cli, data, X, runs, tmp):
         f"{k} = {json.dumps(v)}\n" for k, v in W2_PARAMS.items()))
     summaries, times, train_times, est = [], [], [], None
     config_json = json.dumps({"network": "gamma-gwr", **W2_PARAMS})
-    for _ in range(runs):
-        out = subprocess.run([cli, "train", "--config", str(config), "--input", str(data), "--epochs", "1",
-                              "--seed", "0", "--out", str(tmp / "cli.msgpack")],
-                             capture_output=True, text=True, check=True).stdout
-        summaries.append(json.loads(out))
+
+    def fit():
+        nonlocal est
         est = GammaGwr(**W2_PARAMS, evaluate=False)
         start = time.perf_counter()
         est.fit(X)
         times.append(time.perf_counter() - start)
+
+    def train():
         net = som_actions.Network.build(config_json, X, 0)
         start = time.perf_counter()
         net.train(X, None, 1, evaluate=False)
         train_times.append(time.perf_counter() - start)
+
+    for i in range(runs):
+        out = subprocess.run([cli, "train", "--config", str(config), "--input", str(data), "--epochs", "1",
+                              "--seed", "0", "--out", str(tmp / "cli.msgpack")],
+                             capture_output=True, text=True, check=True).stdout
+        summaries.append(json.loads(out))
+        # The call right after the CLI's process runs slower (about 10 % here: caches and the core the
+        # process left), so the two Python calls take turns at being first.
+        for step in (fit, train) if i % 2 == 0 else (train, fit):
+            step()
     return summaries, times, train_times, est
 
 
