@@ -182,17 +182,7 @@ mod tests {
     #[test]
     fn mirroring_swaps_sides_negates_x_and_is_an_involution() {
         use crate::synth::{generate, Action, SynthConfig};
-        let config = SynthConfig {
-            subjects: 1,
-            repetitions: 1,
-            actions: vec![Action::ALL[0]],
-            include_mistakes: false,
-            layout: Layout::Cad60,
-            frame_rate: 15.0,
-            seed: 3,
-            noise_std: 0.01,
-            dropout: 0.0,
-        };
+        let config = SynthConfig::single(Layout::Cad60, Action::ALL[0], 3);
         let s = generate(&config).unwrap().remove(0).skeleton;
         let poses = hip_relative(&s, PoseScaling::None).unwrap();
         let m = mirrored(&poses);

@@ -213,6 +213,20 @@ impl Default for SynthConfig {
 }
 
 impl SynthConfig {
+    /// One recording of `action` by one person, without mistakes, in `layout` (a quick sample; the
+    /// other fields are the defaults).
+    pub fn single(layout: Layout, action: Action, seed: u64) -> SynthConfig {
+        SynthConfig {
+            subjects: 1,
+            repetitions: 1,
+            actions: vec![action],
+            include_mistakes: false,
+            layout,
+            seed,
+            ..SynthConfig::default()
+        }
+    }
+
     fn check(&self) -> Result<()> {
         if !(self.frame_rate.is_finite() && self.frame_rate > 0.0 && self.frame_rate <= 1000.0) {
             return Err(FeatureError::InvalidParameter {

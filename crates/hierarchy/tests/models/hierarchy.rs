@@ -722,17 +722,7 @@ fn torso_scaling_is_applied_by_the_model_at_every_entry() {
 
 #[test]
 fn torso_scaling_after_the_fact_matches_the_encoder() {
-    let config = SynthConfig {
-        subjects: 1,
-        repetitions: 1,
-        actions: vec![Action::ALL[0]],
-        include_mistakes: false,
-        layout: Layout::Cad60,
-        frame_rate: 15.0,
-        seed: 3,
-        noise_std: 0.01,
-        dropout: 0.0,
-    };
+    let config = SynthConfig::single(Layout::Cad60, Action::ALL[0], 3);
     let s = generate(&config).unwrap().remove(0).skeleton;
     let poses = hip_relative(&s, PoseScaling::None).unwrap();
     let want = hip_relative(&s, PoseScaling::TorsoLength).unwrap();
