@@ -19,7 +19,7 @@ use features::layout::Layout;
 use features::SkeletonSequence;
 use ndarray::{Array2, Array3};
 
-use super::text::{comma_fields, excerpt, integer, number, numbered_lines, read_bytes, to_str};
+use super::text::{csv_fields, excerpt, integer, number, numbered_lines, read_bytes, to_str};
 use super::{display_path, find_files, Dataset, LoadError, Sequence, Units};
 
 /// How to read generic CSV files.
@@ -171,10 +171,8 @@ impl Header {
         file: &str,
         layout: Option<Layout>,
     ) -> Result<Header, LoadError> {
-        let columns: Vec<&str> = comma_fields(header.trim())
-            .into_iter()
-            .map(str::trim)
-            .collect();
+        let columns = csv_fields(header);
+        let columns: Vec<&str> = columns.iter().map(|c| c.as_ref()).collect();
         for (index, expected) in FIXED.iter().enumerate() {
             if columns.get(index).map(|c| c.to_ascii_lowercase()) != Some(expected.to_string()) {
                 return Err(LoadError::Parse {
@@ -260,10 +258,8 @@ impl Header {
 
     /// Parses one data row (`line_number` and `file` name it in errors).
     pub fn row(&self, line: &str, line_number: usize, file: &str) -> Result<Row, LoadError> {
-        let fields: Vec<&str> = comma_fields(line.trim())
-            .into_iter()
-            .map(str::trim)
-            .collect();
+        let fields = csv_fields(line);
+        let fields: Vec<&str> = fields.iter().map(|f| f.as_ref()).collect();
         if fields.len() != self.width {
             return Err(LoadError::Shape {
                 file: file.to_string(),
@@ -505,23 +501,32 @@ pub fn write_skeleton_csv<W: Write>(
     skeleton: &SkeletonSequence,
 ) -> std::io::Result<()> {
     let names = skeleton.layout().names();
+    // The csv crate quotes a field that needs it (a sequence name or label with a comma or a quote).
+    let mut out = csv::WriterBuilder::new().from_writer(w);
     if header {
-        let mut line = String::from("sequence,subject,label,frame");
+        let mut record: Vec<String> = FIXED.iter().map(|c| c.to_string()).collect();
         for n in names {
-            line.push_str(&format!(",{n}.x,{n}.y,{n}.z"));
+            record.extend(["x", "y", "z"].map(|axis| format!("{n}.{axis}")));
         }
-        writeln!(w, "{line}")?;
+        out.write_record(&record)?;
     }
+    let mut record = Vec::with_capacity(FIXED.len() + 3 * names.len());
     for t in 0..skeleton.frames() {
-        let mut line = format!("{sequence},{subject},{label},{t}");
+        record.clear();
+        record.extend([
+            sequence.to_string(),
+            subject.to_string(),
+            label.to_string(),
+            t.to_string(),
+        ]);
         for j in 0..names.len() {
             for c in 0..3 {
-                line.push_str(&format!(",{}", skeleton.positions()[[t, j, c]]));
+                record.push(skeleton.positions()[[t, j, c]].to_string());
             }
         }
-        writeln!(w, "{line}")?;
+        out.write_record(&record)?;
     }
-    Ok(())
+    out.flush()
 }
 
 /// The longest input line [`read_line`] accepts (`bench-eval assess`, `serve`) (a frame of 25 joints is about 1 KB).
@@ -602,5 +607,45 @@ mod tests {
         let error = h.row(&row.join(","), 3, "t.csv").unwrap_err().to_string();
         assert!(error.contains("t.csv line 3 column 11"), "{error}");
         assert!(h.row("s1,1,squat", 4, "t.csv").is_err());
+    }
+
+    /// Quoted fields (as pandas or a spreadsheet writes them) are read, and a label with a comma or a
+    /// quote is quoted by the writer and read back whole.
+    #[test]
+    fn quoted_fields_are_read_and_written_as_csv_quotes_them() {
+        let joints = Layout::UiPrmd.joint_count();
+        let positions = Array3::from_shape_fn((2, joints, 3), |(t, j, c)| {
+            (t * 100 + j * 3 + c) as f64 / 8.0 - 3.0
+        });
+        let skeleton = SkeletonSequence::new(Layout::UiPrmd, positions, None).unwrap();
+        let mut bytes = Vec::new();
+        let label = "drinking, \"water\"";
+        write_skeleton_csv(&mut bytes, true, "take 1", 3, label, &skeleton).unwrap();
+        let text = String::from_utf8(bytes).unwrap();
+        let first_row = text.lines().nth(1).unwrap();
+        assert!(
+            first_row.starts_with("take 1,3,\"drinking, \"\"water\"\"\",0,"),
+            "{first_row}"
+        );
+        let read = parse(text.as_bytes(), "t.csv", &Options::default()).unwrap();
+        assert_eq!(read.len(), 1);
+        assert_eq!(read[0].label.as_deref(), Some(label));
+        assert_eq!(read[0].positions, skeleton.positions());
+        // A header and a row with every field quoted, and a trailing comma.
+        let quoted: String = text
+            .lines()
+            .take(2)
+            .map(|line| {
+                let fields = csv_fields(line);
+                let quoted: Vec<String> = fields
+                    .iter()
+                    .map(|f| format!("\"{}\"", f.replace('"', "\"\"")))
+                    .collect();
+                format!("{},\n", quoted.join(","))
+            })
+            .collect();
+        let again = parse(quoted.as_bytes(), "q.csv", &Options::default()).unwrap();
+        assert_eq!(again[0].label.as_deref(), Some(label));
+        assert_eq!(again[0].positions.dim().0, 1);
     }
 }

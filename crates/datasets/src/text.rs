@@ -1,6 +1,7 @@
 //! Small, panic-free helpers for reading text dataset files: UTF-8 checks with a line and column, numbered
 //! lines, numbers that name their position, gzip.
 
+use std::borrow::Cow;
 use std::io::Read;
 use std::path::Path;
 
@@ -96,6 +97,36 @@ pub(crate) fn integer(
 pub(crate) fn comma_fields(line: &str) -> Vec<&str> {
     let line = line.strip_suffix(',').unwrap_or(line);
     line.split(',').collect()
+}
+
+/// The fields of one CSV line as the `csv` crate reads them (RFC 4180 quoting, so a quoted field may hold
+/// commas and `""` quotes), each trimmed of surrounding whitespace, allowing one trailing comma as
+/// [`comma_fields`] does. For the users' own files (generic skeleton CSV), which other tools write with
+/// quotes; the chapter's datasets keep [`comma_fields`] (plain numbers, no quoting). A line without a
+/// quote is split directly (the same fields: without quotes CSV is a split at commas), since building
+/// the `csv` reader costs more than a live frame's whole assessment.
+pub(crate) fn csv_fields(line: &str) -> Vec<Cow<'_, str>> {
+    if !line.contains('"') {
+        return comma_fields(line.trim())
+            .into_iter()
+            .map(|f| Cow::Borrowed(f.trim()))
+            .collect();
+    }
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .from_reader(line.as_bytes());
+    let mut record = csv::StringRecord::new();
+    // Reading from a string cannot fail on I/O, and the input is already UTF-8.
+    let mut fields: Vec<Cow<'_, str>> = match reader.read_record(&mut record) {
+        Ok(true) => record.iter().map(|f| Cow::Owned(f.to_string())).collect(),
+        _ => vec![Cow::Borrowed("")],
+    };
+    if fields.len() > 1 && fields.last().is_some_and(|f| f.is_empty()) {
+        fields.pop();
+    }
+    fields
 }
 
 /// Decompresses a gzip file: every member in turn (a file of several members, as `cat a.gz b.gz` makes,
