@@ -69,6 +69,9 @@ pub enum AssessError {
     /// From `som-core` network snapshots inside a model file.
     #[error(transparent)]
     Snapshot(#[from] som_core::SnapshotError),
+    /// From the layers ([`hierarchy::predictive`]), other than a stop, still data or a network's refusal.
+    #[error(transparent)]
+    Layers(hierarchy::HierarchyError),
     /// The file's checksum does not match its contents.
     #[error(transparent)]
     Damaged(#[from] som_core::persist::SealError),
@@ -81,6 +84,23 @@ impl From<som_core::persist::HeaderError> for AssessError {
                 AssessError::Version { found, supported }
             }
             other => AssessError::Decode(other.to_string()),
+        }
+    }
+}
+
+impl From<hierarchy::HierarchyError> for AssessError {
+    /// The layers' errors ([`hierarchy::predictive`]) in this crate's terms: a stop is
+    /// [`AssessError::Interrupted`], still data [`AssessError::Degenerate`], a network's refusal
+    /// [`AssessError::Som`].
+    fn from(error: hierarchy::HierarchyError) -> Self {
+        use hierarchy::{DataError, HierarchyError};
+        match error {
+            HierarchyError::Interrupted { .. } => AssessError::Interrupted,
+            HierarchyError::Data(DataError::Degenerate { stream, spread }) => {
+                AssessError::Degenerate { stream, spread }
+            }
+            HierarchyError::Network { source, .. } => AssessError::Som(source),
+            other => AssessError::Layers(other),
         }
     }
 }

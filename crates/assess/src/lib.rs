@@ -70,6 +70,6 @@ pub use model::{
     separating_threshold, AssessmentModel, Assessor, Enrolment, FitOptions, FrameFeedback,
     Incorrect, JointFeedback, SequenceAssessment, SharedFits, Thresholds, JOINTS, OMEGA_DIM,
 };
-pub use normalise::{Normaliser, StreamNormaliser};
+pub use normalise::Normaliser;
 pub use params::{AssessParams, Calibration, Detection, FeedbackInput, RepetitionScore};
 pub use trajectory::{dtw, Trajectory};

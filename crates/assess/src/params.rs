@@ -186,6 +186,20 @@ impl AssessParams {
         p
     }
 
+    /// The settings of the layers these parameters describe ([`hierarchy::predictive`]).
+    pub fn stack(&self) -> hierarchy::predictive::PredictiveSettings {
+        hierarchy::predictive::PredictiveSettings {
+            pose: self.pose.clone(),
+            motion: self.motion.clone(),
+            integration: self.integration.clone(),
+            motion_weight: self.motion_weight,
+            layer1_epochs: self.layer1_epochs,
+            integration_epochs: self.integration_epochs,
+            convergence: self.convergence,
+            seed: self.seed,
+        }
+    }
+
     /// Checks every rule (the networks' own rules through `som-core`).
     pub fn check(&self) -> Result<()> {
         self.pose.check().map_err(som_core::SomError::from)?;

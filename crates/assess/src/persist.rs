@@ -14,7 +14,7 @@ use crate::params::AssessParams;
 use crate::trajectory::Trajectory;
 
 /// The model format this build writes and reads.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 /// The magic string at the head of every model file.
 pub const MAGIC: &str = "assess/model";
 

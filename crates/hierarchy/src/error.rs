@@ -236,6 +236,15 @@ pub enum DataError {
     /// The top layer saw no labelled frame.
     #[error("no labelled frame reached the top layer")]
     NoLabels,
+    /// Training data without any variation in a stream: its total-spread normalisation would divide by
+    /// zero ([`crate::predictive`]).
+    #[error("the training {stream} values do not vary (total standard deviation {spread}); cannot normalise")]
+    Degenerate {
+        /// `pose` or `motion`.
+        stream: &'static str,
+        /// The total standard deviation found.
+        spread: f64,
+    },
     /// A layer got fewer than the two inputs its initialisation needs (sequences too short for the windows).
     #[error("layer '{layer}' has {rows} training inputs; sequences are too short for the windows")]
     TooFewInputs {

@@ -110,6 +110,7 @@ pub mod labels;
 pub mod metrics;
 pub mod model;
 pub mod normalize;
+pub mod predictive;
 mod readout;
 pub mod scaling;
 pub mod select;

@@ -84,6 +84,12 @@ impl Scaler {
                     };
                 }
             }
+            Normalization::TotalSpread => {
+                let rows: Vec<&[f64]> = rows.collect();
+                if let Ok(t) = Scaler::fit_total_spread(dim, rows.into_iter()) {
+                    s = t;
+                }
+            }
             Normalization::ZScore => {
                 let mut n = 0usize;
                 let mut sum = vec![0.0; dim];
@@ -107,6 +113,58 @@ impl Scaler {
             }
         }
         s
+    }
+
+    /// [`Normalization::TotalSpread`] fitted on rows (each `dim` long): the per-dimension mean as the
+    /// offset and one factor `1 / sqrt(sum_d var_d)` for every dimension. Training data without any
+    /// variation (no rows, or a total standard deviation of 1e-12 or less) is an error carrying the
+    /// spread found, where [`Scaler::fit`] would fall back to the identity factor.
+    pub fn fit_total_spread<'a>(
+        dim: usize,
+        rows: impl Iterator<Item = &'a [f64]> + Clone,
+    ) -> Result<Self, f64> {
+        let mut n = 0usize;
+        let mut mean = vec![0.0; dim];
+        for r in rows.clone() {
+            n += 1;
+            for (m, v) in mean.iter_mut().zip(r) {
+                *m += v;
+            }
+        }
+        if n == 0 {
+            return Err(0.0);
+        }
+        mean.iter_mut().for_each(|m| *m /= n as f64);
+        let mut total = 0.0;
+        for r in rows {
+            for (m, v) in mean.iter().zip(r) {
+                total += (v - m) * (v - m);
+            }
+        }
+        let spread = (total / n as f64).sqrt();
+        if !(spread.is_finite() && spread > MIN_SCALE) {
+            return Err(spread);
+        }
+        Ok(Scaler {
+            method: Normalization::TotalSpread,
+            offset: mean,
+            factor: vec![1.0 / spread; dim],
+        })
+    }
+
+    /// The inverse of [`Scaler::apply`] for one value of dimension `d` (0 for a dimension it lacks).
+    pub fn invert(&self, d: usize, value: f64) -> f64 {
+        match (self.offset.get(d), self.factor.get(d)) {
+            (Some(a), Some(f)) => value / f + a,
+            _ => 0.0,
+        }
+    }
+
+    /// The input units one scaled unit of dimension `d` is (`1 / factor`; the same for every dimension
+    /// of a [`Normalization::TotalSpread`] scaler): what a scaled difference is multiplied by to be a
+    /// difference in input units again.
+    pub fn unit(&self, d: usize) -> f64 {
+        self.factor.get(d).map_or(1.0, |f| 1.0 / f)
     }
 
     /// Number of dimensions.
@@ -135,7 +193,8 @@ impl Scaler {
         }
     }
 
-    pub(crate) fn validate(&self, dim: usize) -> Result<(), String> {
+    /// Checks a loaded scaler: `dim` offsets and factors, all finite, and every factor non-zero.
+    pub fn validate(&self, dim: usize) -> Result<(), String> {
         if self.offset.len() != dim || self.factor.len() != dim {
             return Err(format!(
                 "scaler has {} offsets and {} factors for {dim} dimensions",
@@ -150,6 +209,9 @@ impl Scaler {
             .any(|v| !v.is_finite())
         {
             return Err("scaler has a non-finite value".into());
+        }
+        if self.factor.contains(&0.0) {
+            return Err("scaler has a zero factor".into());
         }
         Ok(())
     }

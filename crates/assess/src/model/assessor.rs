@@ -144,7 +144,7 @@ impl<'m> Assessor<'m> {
             let pred_b = GrowingNetwork::weight(&model.baseline, pb);
             let mut total = 0.0;
             let mut joints = Vec::with_capacity(JOINTS);
-            let scale = model.normaliser.pose.scale * unit_factor;
+            let scale = model.normaliser.pose.unit(0) * unit_factor;
             for j in 0..JOINTS {
                 let mut share = 0.0;
                 let mut correction = [0.0; 3];

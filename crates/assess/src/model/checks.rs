@@ -5,8 +5,8 @@ use super::*;
 /// Checks a model's inner consistency (used on load).
 pub(crate) fn validate(model: &AssessmentModel) -> std::result::Result<(), String> {
     model.params.check().map_err(|e| e.to_string())?;
-    model.normaliser.pose.validate(POSE_DIM, "pose")?;
-    model.normaliser.motion.validate(POSE_DIM, "motion")?;
+    crate::normalise::validate(&model.normaliser.pose, POSE_DIM, "pose")?;
+    crate::normalise::validate(&model.normaliser.motion, POSE_DIM, "motion")?;
     let dims = [
         (
             "pose network",

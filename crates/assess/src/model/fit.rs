@@ -1,6 +1,7 @@
 //! Training, calibration, enrolment and whole-sequence assessment of an [`AssessmentModel`].
 
 use super::*;
+use hierarchy::predictive::{PredictiveStack, TrainedStack};
 
 /// Inner-fold models of the calibration, shared between fits on overlapping data (e.g. the
 /// leave-one-person-out models of an evaluation, whose inner folds often leave out the same people):
@@ -419,76 +420,25 @@ impl AssessmentModel {
         unit: &str,
         stop: Stop<'_>,
     ) -> Result<Self> {
-        let mut pose_rows = Vec::new();
-        let mut motion_rows = Vec::new();
-        for e in usable {
-            let (p, m) = features::encode::pose_and_motion(e.poses.view());
-            pose_rows.push(p);
-            motion_rows.push(m);
-        }
+        let views: Vec<ArrayView2<'_, f64>> = usable.iter().map(|e| e.poses.view()).collect();
+        let trained = PredictiveStack::train(&params.stack(), &views, stop)?;
+        let TrainedStack {
+            stack,
+            omegas,
+            pose_weights: pose_only,
+        } = trained;
+        let PredictiveStack {
+            pose_scaler,
+            motion_scaler,
+            pose: pose_net,
+            motion: motion_net,
+            integration,
+            baseline,
+        } = stack;
         let normaliser = Normaliser {
-            pose: StreamNormaliser::fit(stack(&pose_rows, POSE_DIM).view(), "pose")?,
-            motion: StreamNormaliser::fit(stack(&motion_rows, POSE_DIM).view(), "motion")?,
+            pose: pose_scaler,
+            motion: motion_scaler,
         };
-        let pose_n: Vec<Array2<f64>> = pose_rows
-            .iter()
-            .map(|p| normalise_rows(p.view(), &normaliser.pose))
-            .collect();
-        let motion_n: Vec<Array2<f64>> = motion_rows
-            .iter()
-            .map(|m| normalise_rows(m.view(), &normaliser.motion))
-            .collect();
-        let pose_net = train_gwr(
-            &params.pose,
-            &pose_n,
-            (params.layer1_epochs, params.convergence),
-            &mut sub_seed(params.seed, 1),
-            stop,
-        )?;
-        let motion_net = train_gwr(
-            &params.motion,
-            &motion_n,
-            (params.layer1_epochs, params.convergence),
-            &mut sub_seed(params.seed, 2),
-            stop,
-        )?;
-        let mut omegas = Vec::with_capacity(pose_n.len());
-        let mut pose_only = Vec::with_capacity(pose_n.len());
-        let mut ps = GrowingNetwork::new_state(&pose_net);
-        let mut ms = GrowingNetwork::new_state(&motion_net);
-        for (p, m) in pose_n.iter().zip(&motion_n) {
-            let mut omega = Array2::zeros((p.nrows(), OMEGA_DIM));
-            let mut wp = Array2::zeros((p.nrows(), POSE_DIM));
-            for t in 0..p.nrows() {
-                let xp = p.row(t).to_vec();
-                let xm = m.row(t).to_vec();
-                let bp = GrowingNetwork::infer(&pose_net, &mut ps, &xp)?.node;
-                let bm = GrowingNetwork::infer(&motion_net, &mut ms, &xm)?.node;
-                let w = GrowingNetwork::weight(&pose_net, bp);
-                let v = GrowingNetwork::weight(&motion_net, bm);
-                for d in 0..POSE_DIM {
-                    omega[[t, d]] = w[d];
-                    omega[[t, POSE_DIM + d]] = params.motion_weight * v[d];
-                    wp[[t, d]] = w[d];
-                }
-            }
-            omegas.push(omega);
-            pose_only.push(wp);
-        }
-        let integration = train_gamma(
-            &params.integration,
-            &omegas,
-            (params.integration_epochs, params.convergence),
-            &mut sub_seed(params.seed, 3),
-            stop,
-        )?;
-        let baseline = train_gamma(
-            &params.integration,
-            &pose_only,
-            (params.integration_epochs, params.convergence),
-            &mut sub_seed(params.seed, 4),
-            stop,
-        )?;
         let mut trajectories = Vec::new();
         if params.score == RepetitionScore::Trajectory {
             for (omega, wp) in omegas.iter().zip(&pose_only) {

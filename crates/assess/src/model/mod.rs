@@ -2,6 +2,8 @@
 //! the prediction p (Eq. 12), the feedback f (Eq. 11) overall and per joint, and the baseline f_b.
 //!
 //! # Architecture
+//! The layers (steps 1 to 5) are [`hierarchy::predictive::PredictiveStack`], trained from
+//! [`AssessParams::stack`]; this crate reads predictions and feedback from them.
 //! 1. Each frame's pose is the 39-value hip-relative encoding of the 13 common joints
 //!    ([`features::encode::hip_relative_frame`]); its motion is the difference from the previous frame's pose.
 //!    Both are normalised ([`crate::normalise`]).
@@ -31,16 +33,12 @@ use features::encode::{hip_relative_frame, torso_length, PoseScaling, POSE_DIM};
 use features::layout::Layout;
 use features::SkeletonSequence;
 use ndarray::{Array2, Array3, ArrayView2, Axis};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use som_core::{
-    train_until, GammaGwr, GrowingNetwork, Gwr, InferenceState, Network, SequenceRef, TrainOptions,
-};
+use som_core::{GammaGwr, GrowingNetwork, Gwr, InferenceState, Network};
 
 use crate::detect::{mistake_frames, peak_windowed, percentile};
 use crate::error::{AssessError, Result};
-use crate::normalise::{Normaliser, StreamNormaliser};
+use crate::normalise::Normaliser;
 use crate::params::{AssessParams, Detection, FeedbackInput, RepetitionScore};
 use crate::trajectory::{dtw, dtw_within, Trajectory};
 
@@ -234,31 +232,6 @@ fn encode(seq: &SkeletonSequence, scaling: PoseScaling) -> Result<Encoded> {
     })
 }
 
-fn normalise_rows(rows: ArrayView2<'_, f64>, n: &StreamNormaliser) -> Array2<f64> {
-    let mut out = Array2::zeros(rows.dim());
-    let mut buf = vec![0.0; rows.ncols()];
-    for (r, row) in rows.rows().into_iter().enumerate() {
-        let x: Vec<f64> = row.to_vec();
-        n.apply(&x, &mut buf);
-        out.row_mut(r).assign(&ndarray::ArrayView1::from(&buf[..]));
-    }
-    out
-}
-
-fn stack(parts: &[Array2<f64>], dim: usize) -> Array2<f64> {
-    let views: Vec<ArrayView2<'_, f64>> = parts.iter().map(|a| a.view()).collect();
-    if views.is_empty() {
-        return Array2::zeros((0, dim));
-    }
-    ndarray::concatenate(Axis(0), &views).unwrap_or_else(|_| Array2::zeros((0, dim)))
-}
-
-fn sub_seed(seed: u64, stream: u64) -> ChaCha8Rng {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    rng.set_stream(stream);
-    rng
-}
-
 /// A caller's request to stop a long fit: asked between training steps; `true` stops it with
 /// [`AssessError::Interrupted`].
 pub(crate) type Stop<'a> = Option<&'a dyn Fn() -> bool>;
@@ -268,76 +241,6 @@ fn stopped(stop: Stop<'_>) -> Result<()> {
         Some(f) if f() => Err(AssessError::Interrupted),
         _ => Ok(()),
     }
-}
-
-fn train_gwr(
-    params: &som_core::GwrParams,
-    sequences: &[Array2<f64>],
-    epochs: (usize, Option<f64>),
-    rng: &mut ChaCha8Rng,
-    stop: Stop<'_>,
-) -> Result<Gwr> {
-    let all = stack(sequences, sequences.first().map_or(0, |s| s.ncols()));
-    let net = Gwr::new(params.clone(), all.view(), rng)?;
-    train_sequences(net, sequences, epochs, stop)
-}
-
-fn train_gamma(
-    params: &som_core::GammaGwrParams,
-    sequences: &[Array2<f64>],
-    epochs: (usize, Option<f64>),
-    rng: &mut ChaCha8Rng,
-    stop: Stop<'_>,
-) -> Result<GammaGwr> {
-    let all = stack(sequences, sequences.first().map_or(0, |s| s.ncols()));
-    let net = GammaGwr::new(params.clone(), all.view(), rng)?;
-    train_sequences(net, sequences, epochs, stop)
-}
-
-/// Trains an initialised network on unlabelled sequences (the context resets at each sequence start):
-/// `epochs.0` epochs, or fewer when `epochs.1` is a tolerance and an epoch lowers the online quantization
-/// error (measured before each update, on the training rows) by less than that fraction of the previous
-/// epoch's ([`crate::AssessParams::convergence`]). Epoch by epoch, the same network as one run of all the
-/// epochs.
-fn train_sequences<N: GrowingNetwork>(
-    mut net: N,
-    sequences: &[Array2<f64>],
-    (epochs, convergence): (usize, Option<f64>),
-    stop: Stop<'_>,
-) -> Result<N> {
-    let refs: Vec<SequenceRef<'_>> = sequences
-        .iter()
-        .map(|s| SequenceRef::unlabelled(s.view()))
-        .collect();
-    let options = TrainOptions {
-        evaluate: false,
-        finish: false,
-        ..TrainOptions::epochs(1)
-    };
-    let mut interrupted = false;
-    let mut previous: Option<f64> = None;
-    for _ in 0..epochs {
-        let report = train_until(&mut net, &refs, &options, &mut |_| {
-            if stop.is_some_and(|f| f()) {
-                interrupted = true;
-                std::ops::ControlFlow::Break(())
-            } else {
-                std::ops::ControlFlow::Continue(())
-            }
-        })?;
-        if interrupted {
-            return Err(AssessError::Interrupted);
-        }
-        let qe = report.epochs.last().map(|e| e.online_quantization_error);
-        if let (Some(tolerance), Some(before), Some(now)) = (convergence, previous, qe) {
-            if before - now < tolerance * before {
-                break;
-            }
-        }
-        previous = qe;
-    }
-    net.finish_training();
-    Ok(net)
 }
 
 /// The node whose context c_{j,1} is nearest to `query` in G^I (or, with `baseline`, in the baseline

@@ -5,7 +5,7 @@
 //! ```toml
 //! name = "architecture-a"      # free text, default "hierarchy"
 //! seed = 7                     # seeds initialisation and shuffling, default 0
-//! normalization = "min-max"    # min-max (default) | z-score | none: per-dimension scaling fitted on training data
+//! normalization = "min-max"    # min-max (default) | robust-min-max | z-score | total-spread | none: per-dimension scaling fitted on training data
 //! labelling = "frozen"         # frozen (default) | online: when the top layer's label histograms are counted
 //! decision_interval = 1        # one decision every n ready frames (architecture B: 10), default 1
 //! vote_window = 15             # frames of the streaming sliding-window majority, default 15
@@ -69,6 +69,11 @@ pub enum Normalization {
     /// data (not clipped): min-max without letting a few outliers (tracking glitches, which dominate
     /// the range of frame-to-frame motion) squash the bulk of the data into a sliver of [0, 1].
     RobustMinMax,
+    /// `(x - mean) / s` with one `s` for every dimension, the *total* standard deviation
+    /// `sqrt(sum_d var_d)`: a typical input lies about 1 from the mean whatever the unit, and the
+    /// geometry inside the stream is kept (a centimetre counts the same in every dimension), which the
+    /// motion assessment needs to split its feedback by joint ([`crate::predictive`]).
+    TotalSpread,
     /// No scaling.
     None,
 }
