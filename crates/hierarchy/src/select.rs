@@ -368,9 +368,33 @@ pub fn select(
     classes: &[String],
     train: &[&LabelledSequence],
 ) -> Result<Selection> {
-    let persons = subjects(train);
-    let jobs: Vec<(usize, u32)> = (0..grid.len())
-        .flat_map(|c| persons.iter().map(move |&p| (c, p)))
+    select_folds(progress, grid, classes, train, usize::MAX)
+}
+
+/// The validation folds of [`select_folds`]: with more `persons` than `max_folds`, person number `i` (in
+/// the order given) goes to fold `i mod max_folds`; otherwise one fold a person. Each fold lists the
+/// persons it leaves out.
+pub fn validation_folds(persons: &[u32], max_folds: usize) -> Vec<Vec<u32>> {
+    let count = persons.len().min(max_folds.max(1));
+    (0..count)
+        .map(|f| persons.iter().copied().skip(f).step_by(count).collect())
+        .collect()
+}
+
+/// As [`select`], with at most `max_folds` validation folds: with more training persons than that, the
+/// persons (in increasing order) go to fold `i mod max_folds` by their position `i`, and each fold leaves
+/// all of its persons out at once; with as many or fewer, every fold is one person ([`select`]). The way
+/// to bound the selection's cost on data sets with many subjects.
+pub fn select_folds(
+    progress: &dyn SelectionProgress,
+    grid: &[Candidate],
+    classes: &[String],
+    train: &[&LabelledSequence],
+    max_folds: usize,
+) -> Result<Selection> {
+    let groups = validation_folds(&subjects(train), max_folds);
+    let jobs: Vec<(usize, usize)> = (0..grid.len())
+        .flat_map(|c| (0..groups.len()).map(move |f| (c, f)))
         .collect();
     progress.stage(
         "validation folds (candidates x training persons left out)",
@@ -378,11 +402,22 @@ pub fn select(
     );
     let folds: Vec<Vec<Evaluation>> = jobs
         .par_iter()
-        .map(|&(c, p)| {
-            let inner_train: Vec<&LabelledSequence> =
-                train.iter().copied().filter(|s| s.subject != p).collect();
-            let inner_test: Vec<&LabelledSequence> =
-                train.iter().copied().filter(|s| s.subject == p).collect();
+        .map(|&(c, f)| {
+            let left_out = &groups[f];
+            let inner_train: Vec<&LabelledSequence> = train
+                .iter()
+                .copied()
+                .filter(|s| !left_out.contains(&s.subject))
+                .collect();
+            let inner_test: Vec<&LabelledSequence> = train
+                .iter()
+                .copied()
+                .filter(|s| left_out.contains(&s.subject))
+                .collect();
+            let p = match left_out.as_slice() {
+                [one] => format!("person {one}"),
+                many => format!("persons {many:?}"),
+            };
             let e = evaluate_candidate_readouts(
                 &grid[c],
                 classes,
@@ -395,7 +430,7 @@ pub fn select(
                 .map(|e| e.confusion.metrics().f_score)
                 .fold(f64::NEG_INFINITY, f64::max);
             progress.say(format!(
-                "  {} without person {p}: F {:.3} (readout {:?}), best readout F {best:.3}",
+                "  {} without {p}: F {:.3} (readout {:?}), best readout F {best:.3}",
                 grid[c].name,
                 e[0].confusion.metrics().f_score,
                 grid[c].readouts[0],
@@ -404,7 +439,7 @@ pub fn select(
             Ok(e)
         })
         .collect::<Result<_>>()?;
-    let n = persons.len().max(1) as f64;
+    let n = groups.len().max(1) as f64;
     let mut scores = Vec::new();
     let mut best: Option<(usize, usize, f64)> = None;
     for (c, Candidate { name, readouts, .. }) in grid.iter().enumerate() {

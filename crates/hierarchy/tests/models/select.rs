@@ -152,3 +152,46 @@ fn a_candidate_written_as_an_overlay_reads_back_the_same() {
     let e = Candidate::from_overlay(&base, "x", "mirror = 2", false, 7).unwrap_err();
     assert!(e.to_string().contains("mirror"), "{e}");
 }
+
+#[test]
+fn grouped_folds_leave_several_subjects_out_at_once() {
+    use hierarchy::select;
+    assert_eq!(
+        select::validation_folds(&[1, 2, 3, 4, 5, 6, 7], 3),
+        vec![vec![1, 4, 7], vec![2, 5], vec![3, 6]]
+    );
+    assert_eq!(
+        select::validation_folds(&[2, 9], 3),
+        vec![vec![2], vec![9]],
+        "one fold a person when there are no more persons than folds"
+    );
+    assert_eq!(select::validation_folds(&[4, 5], 0), vec![vec![4, 5]]);
+    let (names, labelled) = labelled(|s, _| s < 3);
+    let refs: Vec<&LabelledSequence> = labelled.iter().collect();
+    let base = small(ArchitectureConfig::architecture_a());
+    let grid = select::candidates(&base, &["preset".to_string()], true, 7).unwrap();
+    let chosen = select::select_folds(&(), &grid, &names, &refs, 2).unwrap();
+    // Two folds: subjects 0 and 2 left out together, then subject 1.
+    let fold = |held: &[u32]| {
+        let tr: Vec<&LabelledSequence> = refs
+            .iter()
+            .copied()
+            .filter(|s| !held.contains(&s.subject))
+            .collect();
+        let te: Vec<&LabelledSequence> = refs
+            .iter()
+            .copied()
+            .filter(|s| held.contains(&s.subject))
+            .collect();
+        select::evaluate_readouts(&grid[0].config, &names, &tr, &te, &grid[0].readouts).unwrap()
+    };
+    let folds = [fold(&[0, 2]), fold(&[1])];
+    for r in 0..grid[0].readouts.len() {
+        let mean = folds
+            .iter()
+            .map(|f| f[r].confusion.metrics().f_score)
+            .sum::<f64>()
+            / 2.0;
+        assert!((chosen.scores[0][r].f_frame - mean).abs() < 1e-12);
+    }
+}

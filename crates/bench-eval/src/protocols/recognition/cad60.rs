@@ -186,6 +186,29 @@ pub(super) fn grid_section(
     selection: Option<&Selection>,
     persons: &[u32],
 ) -> Result<String> {
+    let table = grid_table(grid, selection);
+    let readout = match selection {
+        Some(sel) => format!("\n{}", readout_section(&grid[sel.candidate], sel)?),
+        None => String::new(),
+    };
+    let candidate = match selection {
+        Some(sel) => sel.chosen(grid),
+        None => grid[0].clone(),
+    };
+    prose()?.text(
+        "grid",
+        &[
+            ("persons", format!("{persons:?}")),
+            ("table", table),
+            ("readout", readout),
+            ("config", candidate.config.to_toml_string()),
+        ],
+    )
+}
+
+/// The candidates' validation table: per candidate its score with the chapter's readout, its best
+/// readout and that readout's scores, the chosen one marked.
+pub(super) fn grid_table(grid: &[Candidate], selection: Option<&Selection>) -> String {
     let chosen = selection.map_or(0, |s| s.candidate);
     let rows: Vec<Vec<String>> =
         grid.iter()
@@ -227,7 +250,7 @@ pub(super) fn grid_section(
                 row
             })
             .collect();
-    let table = markdown_table(
+    markdown_table(
         &[
             "candidate",
             "validation F per frame, chapter's readout (k 1, w 1)",
@@ -238,23 +261,6 @@ pub(super) fn grid_section(
             "",
         ],
         &rows,
-    );
-    let readout = match selection {
-        Some(sel) => format!("\n{}", readout_section(&grid[sel.candidate], sel)?),
-        None => String::new(),
-    };
-    let candidate = match selection {
-        Some(sel) => sel.chosen(grid),
-        None => grid[0].clone(),
-    };
-    prose()?.text(
-        "grid",
-        &[
-            ("persons", format!("{persons:?}")),
-            ("table", table),
-            ("readout", readout),
-            ("config", candidate.config.to_toml_string()),
-        ],
     )
 }
 

@@ -128,6 +128,11 @@ pub fn run_gwr_vs_gng(ctx: &Context) -> Result<Outcome> {
     })
 }
 
+/// The most validation folds of a cross-subject protocol's model selection: training subjects beyond
+/// that share folds (`hierarchy::select::select_folds`), which bounds its cost (UI-PRMD's 7 training
+/// subjects: 3 folds instead of 7).
+const SELECTION_FOLDS: usize = 3;
+
 /// A cross-subject protocol on a loaded skeleton data set (UI-PRMD, MSR, UTKinect), architectures A and B.
 pub(super) fn cross_subject(
     ctx: &Context,
@@ -166,15 +171,30 @@ pub(super) fn cross_subject(
             config,
             mirror: false,
         };
-        let selection = select(ctx, std::slice::from_ref(&preset), &data.classes, &train)?;
-        let chosen = selection.chosen(std::slice::from_ref(&preset));
+        // The candidates: the preset as it ran before (layer 1 on every 2nd frame) and the default grid
+        // of the CAD-60 selection (quick: the preset alone), each with its readouts; chosen in at most
+        // SELECTION_FOLDS folds of the training subjects. The test subjects never take part.
+        let mut cands = vec![preset];
+        if !ctx.quick {
+            cands.extend(grid(&base, false, ctx.seed)?);
+        }
+        let selection = select_folds(ctx, &cands, &data.classes, &train, SELECTION_FOLDS)?;
+        let chosen = selection.chosen(&cands);
         let config = chosen.config.clone();
+        let folds = validation_folds(&persons, SELECTION_FOLDS);
         readout_text.push_str(&prose.text(
             "readout",
             &[
                 ("arch", arch.to_string()),
                 ("persons", format!("{persons:?}")),
-                ("section", readout_section(&preset, &selection)?),
+                ("folds", folds.len().to_string()),
+                ("groups", format!("{folds:?}")),
+                ("table", grid_table(&cands, Some(&selection))),
+                (
+                    "section",
+                    readout_section(&cands[selection.candidate], &selection)?,
+                ),
+                ("config", config.to_toml_string()),
             ],
         )?);
         let e = evaluate(&config, &data.classes, &train, &test)?;
@@ -209,7 +229,8 @@ pub(super) fn cross_subject(
             "readout": {"readout_neighbours": config.readout_neighbours,
                 "frame_window": config.frame_window},
             "readout_grid": {"readout_neighbours": READOUT_NEIGHBOURS, "frame_window": FRAME_WINDOWS},
-            "validation": selection.to_json(std::slice::from_ref(&preset))}),
+            "chosen_candidate": cands[selection.candidate].name,
+            "validation": selection.to_json(&cands)}),
         );
     }
     let (baselines, note, baseline_json) =
