@@ -195,3 +195,40 @@ fn grouped_folds_leave_several_subjects_out_at_once() {
         assert!((chosen.scores[0][r].f_frame - mean).abs() < 1e-12);
     }
 }
+
+/// Every candidate of the default grid, on both architectures, copes with sequences barely longer than
+/// its windows (MSR Action3D has recordings of about a dozen frames): it trains, and every test sequence
+/// is counted once per sequence.
+#[test]
+fn the_default_grid_runs_on_very_short_sequences() {
+    use hierarchy::select;
+    let (names, mut labelled) = labelled(|s, _| s < 3);
+    for s in &mut labelled {
+        let keep = s.poses.nrows().min(12);
+        s.poses = s.poses.slice(ndarray::s![..keep, ..]).to_owned();
+    }
+    let train: Vec<&LabelledSequence> = labelled.iter().filter(|s| s.subject != 2).collect();
+    let test: Vec<&LabelledSequence> = labelled.iter().filter(|s| s.subject == 2).collect();
+    let specs: Vec<String> = select::DEFAULT_GRID.iter().map(|s| s.to_string()).collect();
+    for base in [
+        small(ArchitectureConfig::architecture_a()),
+        small(ArchitectureConfig::architecture_b()),
+    ] {
+        for candidate in select::candidates(&base, &specs, true, 7).unwrap() {
+            let e = select::evaluate_candidate_readouts(
+                &candidate,
+                &names,
+                &train,
+                &test,
+                &candidate.readouts,
+            )
+            .unwrap_or_else(|e| panic!("{}: {e}", candidate.name));
+            for r in &e {
+                let c = &r.sequence_confusion;
+                let counted: u64 =
+                    c.counts.iter().flatten().sum::<u64>() + c.unassigned.iter().sum::<u64>();
+                assert_eq!(counted as usize, test.len(), "{}", candidate.name);
+            }
+        }
+    }
+}
