@@ -12,6 +12,33 @@ fn cross_subject_prose() -> Result<Prose> {
     Prose::parse(CROSS_SUBJECT_PROSE, "prose/cross-subject.toml")
 }
 
+/// GNG layers at the node counts a GWR hierarchy reached (issue 10, section 5): each layer of `gwr` as
+/// a GNG capped at its GWR layer's count in `nodes`, inserting often enough (every `rows / (2 * cap)`
+/// inputs, `rows` its training inputs estimated from `frames`, its subsampling and epochs) to reach the
+/// cap within about the first half of its training. What is matched is the number of prototypes; the
+/// insertion schedule is not Fritzke's.
+fn gng_at_counts(
+    gwr: &ArchitectureConfig,
+    nodes: &[(String, usize)],
+    frames: usize,
+) -> ArchitectureConfig {
+    let mut out = gwr.with_gng_layers(100);
+    for l in &mut out.layers {
+        let cap = nodes
+            .iter()
+            .find(|(name, _)| *name == l.name)
+            .map_or(2, |(_, n)| *n)
+            .max(2);
+        let rows = frames / l.subsample.max(1) * l.epochs.max(1);
+        let interval = (rows / (2 * cap)).max(1);
+        l.network = som_core::NetworkParams::Gng(
+            som_core::GngParams::new(cap).insertion_interval(interval),
+        );
+    }
+    out.name = format!("{}-gng-matched", gwr.name);
+    out
+}
+
 /// `cad60-gwr-vs-gng`: architecture A with GWR and with GNG layers, on joints and on the body model; the
 /// new-person split, each with the preset parameters (GWR) or Fritzke's defaults (GNG), no tuning.
 pub fn run_gwr_vs_gng(ctx: &Context) -> Result<Outcome> {
@@ -48,14 +75,26 @@ pub fn run_gwr_vs_gng(ctx: &Context) -> Result<Outcome> {
         // GNG inserts a node every lambda inputs; with lambda 100 a layer grows ~ rows / 100 nodes.
         let gng = gwr.with_gng_layers(100);
         let mut f = Vec::new();
-        for (name, config) in [("GWR", &gwr), ("GNG", &gng)] {
-            let e = evaluate(config, &data.classes, &train, &test)?;
+        let mut fscore = Vec::new();
+        let gwr_eval = evaluate(&gwr, &data.classes, &train, &test)?;
+        let matched = gng_at_counts(&gwr, &gwr_eval.nodes, gwr_eval.train_frames);
+        let rows_of = [
+            (prose.text("gwr", &[])?, &gwr),
+            (prose.text("gng", &[])?, &gng),
+            (prose.text("gng_matched", &[])?, &matched),
+        ];
+        for (i, (name, config)) in rows_of.iter().enumerate() {
+            let e = if i == 0 {
+                gwr_eval.clone()
+            } else {
+                evaluate(config, &data.classes, &train, &test)?
+            };
             let m = e.confusion.metrics();
             let sm = e.sequence_confusion.metrics();
             ctx.say(format!("{} {name}: F {:.3}", encoding.name(), m.f_score));
             table.push(vec![
                 encoding.name().to_string(),
-                name.to_string(),
+                name.clone(),
                 pct(m.precision_macro),
                 pct(m.recall_macro),
                 pct(m.f_score),
@@ -70,7 +109,28 @@ pub fn run_gwr_vs_gng(ctx: &Context) -> Result<Outcome> {
             json_rows.push(json!({"encoding": encoding.name(), "network": name,
                 "per_decision": metrics_json(&m), "sequence_accuracy": sm.accuracy}));
             f.push(m.accuracy);
+            fscore.push(m.f_score);
         }
+        baseline_notes.push(prose.text(
+            "matched_note",
+            &[
+                ("encoding", encoding.name().to_string()),
+                ("gwr", pct(fscore[0])),
+                ("gng", pct(fscore[1])),
+                ("matched", pct(fscore[2])),
+                (
+                    "verdict",
+                    prose.text(
+                        if fscore[2] > fscore[0] {
+                            "matched_rule"
+                        } else {
+                            "matched_count"
+                        },
+                        &[],
+                    )?,
+                ),
+            ],
+        )?);
         // The baselines on the same encoding and split (issue 10, section 2).
         let (baselines, note, bj) =
             crate::protocols::recognition_probes::baseline_rows(ctx, &data.classes, &train, &test)?;
@@ -451,4 +511,38 @@ pub fn run_utkinect(ctx: &Context) -> Result<Outcome> {
         &|s| s > 5,
         &prose.text("utk_split", &[])?,
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gng_at_counts_caps_each_layer_at_its_gwr_count_and_reaches_it_in_half_the_inputs() {
+        let gwr = with_subsample(&ArchitectureConfig::architecture_a(), 4, 2);
+        let counts: Vec<(String, usize)> = gwr
+            .layers
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| *i != 0)
+            .map(|(i, l)| (l.name.clone(), 50 * i))
+            .collect();
+        let frames = 40_000;
+        let matched = gng_at_counts(&gwr, &counts, frames);
+        for (i, l) in matched.layers.iter().enumerate() {
+            let som_core::NetworkParams::Gng(p) = &l.network else {
+                panic!("{} is not a GNG", l.name);
+            };
+            let cap = if i == 0 { 2 } else { 50 * i };
+            assert_eq!(p.max_nodes, cap, "{}", l.name);
+            let rows = frames / l.subsample * l.epochs;
+            assert!(p.insertion_interval >= 1);
+            assert!(
+                rows / p.insertion_interval >= 2 * cap - 1,
+                "{}: {} insertions for a cap of {cap}",
+                l.name,
+                rows / p.insertion_interval
+            );
+        }
+    }
 }
