@@ -12,6 +12,12 @@ fn cross_subject_prose() -> Result<Prose> {
     Prose::parse(CROSS_SUBJECT_PROSE, "prose/cross-subject.toml")
 }
 
+/// The GWR candidates of `cad60-gwr-vs-gng`: every distance threshold d_T = -ln a_T of the preset
+/// divided by these (1: the preset; larger: more nodes).
+const GWR_THRESHOLD_SCALES: [f64; 3] = [1.0, 2.0, 4.0];
+/// The GNG candidates: insertion intervals lambda (100: Fritzke's; smaller: more nodes sooner).
+const GNG_INSERTION_INTERVALS: [usize; 3] = [100, 50, 25];
+
 /// GNG layers at the node counts a GWR hierarchy reached (issue 10, section 5): each layer of `gwr` as
 /// a GNG capped at its GWR layer's count in `nodes`, inserting often enough (every `rows / (2 * cap)`
 /// inputs, `rows` its training inputs estimated from `frames`, its subsampling and epochs) to reach the
@@ -40,7 +46,8 @@ fn gng_at_counts(
 }
 
 /// `cad60-gwr-vs-gng`: architecture A with GWR and with GNG layers, on joints and on the body model; the
-/// new-person split, each with the preset parameters (GWR) or Fritzke's defaults (GNG), no tuning.
+/// new-person split, each network's growth parameter chosen on the training persons (GWR's distance
+/// thresholds, GNG's insertion interval), and GNG again at the chosen GWR's node counts.
 pub fn run_gwr_vs_gng(ctx: &Context) -> Result<Outcome> {
     let id = "cad60-gwr-vs-gng";
     let prose = Prose::parse(GWR_GNG_PROSE, "prose/cad60-gwr-vs-gng.toml")?;
@@ -70,10 +77,61 @@ pub fn run_gwr_vs_gng(ctx: &Context) -> Result<Outcome> {
             .copied()
             .filter(|s| s.subject == test_subject)
             .collect();
-        let mut gwr = with_subsample(&base_a(ctx), 4, 2);
-        gwr.seed = ctx.seed;
-        // GNG inserts a node every lambda inputs; with lambda 100 a layer grows ~ rows / 100 nodes.
-        let gng = gwr.with_gng_layers(100);
+        let mut base = with_subsample(&base_a(ctx), 4, 2);
+        base.seed = ctx.seed;
+        // Each network's growth parameter chosen by leave-one-training-person-out (issue 10, section 4):
+        // GWR's distance thresholds d_T = -ln a_T divided by a factor (more nodes), GNG's insertion
+        // interval lambda (a layer grows ~ rows / lambda nodes). Quick: the preset and Fritzke's 100.
+        let (scales, intervals): (&[f64], &[usize]) = if ctx.quick {
+            (&[1.0], &[100])
+        } else {
+            (&GWR_THRESHOLD_SCALES, &GNG_INSERTION_INTERVALS)
+        };
+        let candidate = |name: String, config: ArchitectureConfig| Candidate {
+            name,
+            readouts: vec![(config.readout_neighbours, config.frame_window)],
+            config,
+            mirror: false,
+        };
+        let gwr_grid: Vec<Candidate> = scales
+            .iter()
+            .map(|&s| candidate(format!("d_T / {s}"), scale_thresholds(&base, s)))
+            .collect();
+        let gng_grid: Vec<Candidate> = intervals
+            .iter()
+            .map(|&l| candidate(format!("lambda {l}"), base.with_gng_layers(l)))
+            .collect();
+        let mut choices = Vec::new();
+        for grid in [&gwr_grid, &gng_grid] {
+            let selection = if grid.len() > 1 {
+                Some(select(ctx, grid, &data.classes, &train)?)
+            } else {
+                None
+            };
+            let chosen = selection.as_ref().map_or(0, |s| s.candidate);
+            let scores = grid
+                .iter()
+                .enumerate()
+                .map(|(i, c)| match &selection {
+                    Some(s) => format!("{} {}", c.name, pct(s.scores[i][0].f_frame)),
+                    None => format!("{} (no choice)", c.name),
+                })
+                .collect::<Vec<_>>()
+                .join(", ");
+            choices.push((grid[chosen].clone(), scores));
+        }
+        baseline_notes.push(prose.text(
+            "choice_note",
+            &[
+                ("encoding", encoding.name().to_string()),
+                ("gwr", choices[0].0.name.clone()),
+                ("gwr_scores", choices[0].1.clone()),
+                ("gng", choices[1].0.name.clone()),
+                ("gng_scores", choices[1].1.clone()),
+            ],
+        )?);
+        let gwr = choices[0].0.config.clone();
+        let gng = choices[1].0.config.clone();
         let mut f = Vec::new();
         let mut fscore = Vec::new();
         let gwr_eval = evaluate(&gwr, &data.classes, &train, &test)?;
@@ -121,7 +179,10 @@ pub fn run_gwr_vs_gng(ctx: &Context) -> Result<Outcome> {
                 (
                     "verdict",
                     prose.text(
-                        if fscore[2] > fscore[0] {
+                        // Within a point of F: a tie.
+                        if (fscore[2] - fscore[0]).abs() < 0.01 {
+                            "matched_tie"
+                        } else if fscore[2] > fscore[0] {
                             "matched_rule"
                         } else {
                             "matched_count"
