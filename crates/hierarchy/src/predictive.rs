@@ -121,9 +121,10 @@ pub struct TrainedStack {
 }
 
 impl PredictiveStack {
-    /// Trains the stack on sequences of pose vectors (frames x dim, all of one dim; each with at least 2
-    /// frames, so that it has a motion): the scalers, then G^P and G^M, then G^I and the baseline network
-    /// on the frozen layer 1.
+    /// Trains the stack on sequences of pose vectors (frames x dim, all of one dim): the scalers, then G^P
+    /// and G^M, then G^I and the baseline network on the frozen layer 1. A sequence needs 2 frames to have
+    /// a motion: shorter ones are left out (so [`TrainedStack::omegas`] has one entry per sequence of 2 or
+    /// more frames, in order), and none of 2 frames is [`DataError::Empty`].
     pub fn train(
         settings: &PredictiveSettings,
         sequences: &[ArrayView2<'_, f64>],
