@@ -6,7 +6,8 @@
 //! (`--dataset cad60`, under `$SOM_DATASETS` or `--datasets`). Every sequence needs a label and a
 //! subject, and there must be at least two subjects: the candidates of the protocols' grid
 //! ([`crate::protocols::recognition::grid`], architecture A or B) and their readouts are scored by
-//! leave-one-subject-out cross-validation ([`hierarchy::select::select`]), the best mean
+//! leave-one-subject-out cross-validation ([`hierarchy::select::select`]; `--max-folds N` groups the
+//! subjects into at most N folds, [`hierarchy::select::select_folds`]), the best mean
 //! macro F per decision wins, and that architecture (its torso scaling and readout included, so the
 //! saved model reads raw joints) is trained on every sequence (with mirrored copies when the candidate
 //! asks) and written atomically. Progress goes to standard error; the grid, the scores and the choice
@@ -24,8 +25,8 @@ use serde::Serialize;
 use serde_json::json;
 
 use crate::protocols::recognition::{
-    base_a, base_b, candidate_sets, grid, prepare, select, subjects, Candidate, Encoding,
-    LabelledSequence,
+    base_a, base_b, candidate_sets, grid, prepare, select_folds, subjects, validation_folds,
+    Candidate, Encoding, LabelledSequence,
 };
 use crate::protocols::{heartbeat, Context};
 
@@ -63,6 +64,12 @@ pub struct FitCmd {
     /// whose candidates' overlays the report lists.
     #[arg(long = "candidate", value_name = "FILE")]
     pub candidates: Vec<PathBuf>,
+    /// At most this many validation folds: with more subjects than that, subject number i (in increasing
+    /// order) goes to fold i mod N and each fold leaves all of its subjects out at once
+    /// (`hierarchy::select::select_folds`), which bounds the cost on data with many subjects. Default: one
+    /// fold per subject (leave one subject out).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(2..))]
+    pub max_folds: Option<u32>,
     /// A smaller grid and one epoch a layer (for a first look; the protocols' `--quick`).
     #[arg(long)]
     pub quick: bool,
@@ -184,16 +191,25 @@ pub fn run_fit(cmd: &FitCmd) -> Result<FitSummary> {
             })
             .collect::<Result<Vec<_>>>()?
     };
+    let max_folds = cmd.max_folds.map_or(usize::MAX, |n| n as usize);
+    let folds = validation_folds(&persons, max_folds);
     eprintln!(
-        "fit: {} sequences of {} classes, {} subjects; {} candidates x {} readouts, leave one subject out",
+        "fit: {} sequences of {} classes, {} subjects; {} candidates x {} readouts, {}",
         all.len(),
         classes.len(),
         persons.len(),
         candidates.len(),
-        candidates.first().map_or(0, |c| c.readouts.len())
+        candidates.first().map_or(0, |c| c.readouts.len()),
+        if folds.len() == persons.len() {
+            "leave one subject out".to_string()
+        } else {
+            format!("{} folds of subjects {folds:?}", folds.len())
+        }
     );
     let started = Instant::now();
-    let selection = heartbeat::run("fit", &ctx, || select(&ctx, &candidates, &classes, &all))?;
+    let selection = heartbeat::run("fit", &ctx, || {
+        select_folds(&ctx, &candidates, &classes, &all, max_folds)
+    })?;
     let select_seconds = started.elapsed().as_secs_f64();
     let chosen = selection.chosen(&candidates);
     let scores = selection.scores[selection.candidate]
@@ -225,6 +241,7 @@ pub fn run_fit(cmd: &FitCmd) -> Result<FitSummary> {
             "data": source,
             "classes": classes,
             "subjects": persons,
+            "folds": folds,
             "architecture": format!("{:?}", cmd.architecture),
             "quick": cmd.quick,
             "seed": cmd.seed,

@@ -42,6 +42,7 @@ fn cmd(data: PathBuf, out: PathBuf, report: Option<PathBuf>) -> FitCmd {
         layout: None,
         architecture: Architecture::A,
         candidates: Vec::new(),
+        max_folds: None,
         quick: true,
         seed: 3,
         out,
@@ -135,4 +136,25 @@ fn fit_takes_its_candidates_as_overlay_files_and_names_a_bad_one() {
     c.candidates = vec![torso, bad];
     let err = format!("{:#}", run_fit(&c).unwrap_err());
     assert!(err.contains("bad.toml") && err.contains("nope"), "{err}");
+}
+
+#[test]
+fn fit_groups_subjects_into_at_most_max_folds_folds() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = csv(dir.path(), 3, true);
+    let (out, report) = (dir.path().join("mine.model"), dir.path().join("fit.json"));
+    let mut c = cmd(data, out.clone(), Some(report.clone()));
+    c.max_folds = Some(2);
+    let summary = run_fit(&c).unwrap();
+    assert_eq!(summary.subjects, vec![1, 2, 3]);
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    assert_eq!(json["folds"], serde_json::json!([[1, 3], [2]]));
+    assert!(Hierarchy::load(&out).is_ok());
+    // Without it, one fold a subject.
+    let c = cmd(csv(dir.path(), 3, true), out, Some(report.clone()));
+    run_fit(&c).unwrap();
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    assert_eq!(json["folds"], serde_json::json!([[1], [2], [3]]));
 }
