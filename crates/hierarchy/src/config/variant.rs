@@ -13,6 +13,10 @@ pub fn scale_thresholds(config: &ArchitectureConfig, scale: f64) -> Architecture
     // Moves every GWR-type activity threshold towards 1 (scale > 1: more nodes) or towards 0 in the
     // distance domain: a_T = exp(-d_T) with d_T divided by `scale`.
     let mut c = config.clone();
+    if scale == 1.0 {
+        // exp(-(-ln a)) is not always a to the bit (0.35 is not): 1 leaves every threshold as it is.
+        return c;
+    }
     for l in &mut c.layers {
         if let Some(a) = activity_threshold_mut(&mut l.network) {
             let d = -a.ln();

@@ -232,3 +232,15 @@ fn the_default_grid_runs_on_very_short_sequences() {
         }
     }
 }
+
+#[test]
+fn scaling_the_thresholds_by_one_leaves_the_architecture_as_it_is() {
+    use hierarchy::config::variant::scale_thresholds;
+    let mut a = ArchitectureConfig::architecture_a();
+    // 0.35 does not survive exp(-(-ln a)) to the bit.
+    if let Some(t) = hierarchy::config::variant::activity_threshold_mut(&mut a.layers[0].network) {
+        *t = 0.35;
+    }
+    assert_eq!(scale_thresholds(&a, 1.0), a);
+    assert_ne!(scale_thresholds(&a, 2.0), a);
+}
