@@ -219,10 +219,12 @@ pub fn run_fit(cmd: &FitCmd) -> Result<FitSummary> {
         .map(|(v, _)| json!(v))
         .unwrap_or(serde_json::Value::Null);
     eprintln!(
-        "fit: chose {} with readout k {} w {} ({} s); training it on every sequence",
+        "fit: chose {} with readout k {} w {} and the sequence vote {:?} ({} s); training it on every \
+         sequence",
         chosen.name,
         selection.readout.0,
         selection.readout.1,
+        selection.sequence_vote,
         select_seconds.round()
     );
     let (train, _) = candidate_sets(&chosen, &all, &[]);
@@ -249,7 +251,8 @@ pub fn run_fit(cmd: &FitCmd) -> Result<FitSummary> {
             "overlays": candidates.iter().map(|c| json!({"candidate": c.name,
                 "overlay": c.overlay(&base, cmd.seed)})).collect::<Vec<_>>(),
             "chosen": {"candidate": chosen.name, "readout_neighbours": selection.readout.0,
-                "frame_window": selection.readout.1, "validation": scores},
+                "frame_window": selection.readout.1, "sequence_vote": selection.sequence_vote,
+                "validation": scores},
             "config": chosen.config.to_toml_string(),
         }))?;
         crate::output::write_file(path, text.as_bytes())?;

@@ -336,9 +336,10 @@ fn run() -> Result<()> {
             })?;
             let ctx = context(&cmd.opts, &p);
             eprintln!("running {} into {} ...", p.id, ctx.out_dir.display());
+            hierarchy::memo::set_capacity(MEMO_MODELS);
             let before = protocols::snapshot_files(&ctx.out_dir);
             let (outcome, secs) = protocols::run_one(&p, &ctx)?;
-            eprintln!("{} done in {secs:.1} s", p.id);
+            eprintln!("{} done in {secs:.1} s{}", p.id, memo_line());
             report_written(&ctx.out_dir, &before);
             for r in &outcome.rows {
                 bench_eval::outln!(
@@ -389,6 +390,7 @@ fn run() -> Result<()> {
                     known.join(", ")
                 ));
             }
+            hierarchy::memo::set_capacity(MEMO_MODELS);
             let mut failed = Vec::new();
             let mut folders = std::collections::BTreeSet::new();
             for p in protocols::registry() {
@@ -411,7 +413,7 @@ fn run() -> Result<()> {
                 let before = protocols::snapshot_files(&ctx.out_dir);
                 match protocols::run_one(&p, &ctx) {
                     Ok((outcome, secs)) => {
-                        eprintln!("[{}] done in {secs:.1} s", p.id);
+                        eprintln!("[{}] done in {secs:.1} s{}", p.id, memo_line());
                         for r in &outcome.rows {
                             eprintln!(
                                 "    {} = {} (chapter: {}; data: {})",
@@ -445,6 +447,21 @@ fn report_written(dir: &Path, before: &protocols::FileStamps) {
         .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
         .collect();
     eprintln!("    wrote in {}: {}", dir.display(), names.join(", "));
+}
+
+/// Trained hierarchies `run` and `run-all` keep for trainings that recur across a protocol's steps and
+/// across protocols (`hierarchy::memo`; results are the same without it, only slower). A CAD-60 or
+/// UI-PRMD model of architecture A takes 10-20 MB.
+const MEMO_MODELS: usize = 48;
+
+/// The memo's count so far, for the "done" lines (empty before any hierarchy was trained).
+fn memo_line() -> String {
+    let (hits, misses) = hierarchy::memo::stats();
+    if hits + misses == 0 {
+        String::new()
+    } else {
+        format!(" (hierarchy trainings so far: {misses} run, {hits} reused from the memo)")
+    }
 }
 
 fn main() -> ExitCode {

@@ -107,6 +107,7 @@ pub mod deep;
 pub mod error;
 pub mod incremental;
 pub mod labels;
+pub mod memo;
 pub mod metrics;
 pub mod model;
 pub mod normalize;
@@ -125,8 +126,8 @@ pub use config::{
 pub use error::{ConfigError, DataError, HierarchyError, Result, SnapshotError};
 pub use labels::LabelTable;
 pub use model::{
-    FramePrediction, Hierarchy, Layer, LayerReport, SequencePrediction, TrainProgress,
-    TrainingReport, TrainingSequence,
+    FramePrediction, Hierarchy, Layer, LayerReport, SequencePrediction, SequenceVotes,
+    TrainProgress, TrainingReport, TrainingSequence,
 };
 pub use normalize::Scaler;
 pub use scaling::{torso_scale_frame, torso_scaled};

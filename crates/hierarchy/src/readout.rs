@@ -17,7 +17,9 @@ const DISTANCE_FLOOR: f64 = 1e-9;
 
 /// The `k` nearest of `nodes` weight vectors (`weight(node)`) to `input`, nearest first, as (node,
 /// Euclidean distance); ties to the lowest id. `out` is cleared and reused (it never holds more than `k`
-/// entries, so with capacity `k` this allocates nothing).
+/// entries, so with capacity `k` this allocates nothing). The plain scan, one node at a time: the
+/// reference [`nearest_blocked`] is tested against (inference runs the blocked scan).
+#[cfg(test)]
 pub(crate) fn nearest<'w>(
     nodes: usize,
     weight: impl Fn(usize) -> &'w [f64],
@@ -37,17 +39,128 @@ pub(crate) fn nearest<'w>(
                 d * d
             })
             .sum();
-        if out.len() == k && d2 >= out[k - 1].1 {
-            continue;
-        }
         // Insert after every entry not farther (ties keep the lower id first).
-        let pos = out.iter().position(|&(_, e)| e > d2).unwrap_or(out.len());
-        if out.len() == k {
-            out.pop();
-        }
-        out.insert(pos, (node, d2));
+        insert(out, k, node, d2);
     }
     out.iter_mut().for_each(|e| e.1 = e.1.sqrt());
+}
+
+/// Nodes a block of [`NodeBlocks`] holds: the blocked scan computes this many distances side by side.
+const LANES: usize = 8;
+
+/// Node weight vectors in blocks of [`LANES`] nodes, value-major inside a block (value `i` of node `j` at
+/// `(j / LANES) * dim * LANES + i * LANES + j % LANES`; the last block padded with zeros), for
+/// [`nearest_blocked`]. Built once for a frozen network and many queries (a batch prediction).
+#[derive(Clone)]
+pub(crate) struct NodeBlocks {
+    dim: usize,
+    len: usize,
+    values: Vec<f64>,
+}
+
+impl std::fmt::Debug for NodeBlocks {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("NodeBlocks")
+            .field("nodes", &self.len)
+            .field("dim", &self.dim)
+            .finish_non_exhaustive()
+    }
+}
+
+impl NodeBlocks {
+    /// The blocks of `nodes` vectors of `dim` values (`weight(node)`).
+    pub fn build<'w>(nodes: usize, dim: usize, weight: impl Fn(usize) -> &'w [f64]) -> Self {
+        let mut values = vec![0.0; nodes.div_ceil(LANES) * dim * LANES];
+        for j in 0..nodes {
+            let base = (j / LANES) * dim * LANES + j % LANES;
+            for (i, &v) in weight(j).iter().take(dim).enumerate() {
+                values[base + i * LANES] = v;
+            }
+        }
+        NodeBlocks {
+            dim,
+            len: nodes,
+            values,
+        }
+    }
+
+    /// Values held (the padded blocks).
+    pub fn footprint(&self) -> usize {
+        self.values.len()
+    }
+}
+
+/// [`nearest`] over [`NodeBlocks`]: the same result to the bit. Each lane of the scan does exactly the
+/// scalar arithmetic of [`nearest`] for its node (one accumulator, the values in order, `d = w - x`, no
+/// fused multiply-add), so eight independent sums run side by side instead of one long chain; pulp
+/// compiles the scan for the widest vector unit found at run time.
+pub(crate) fn nearest_blocked(
+    blocks: &NodeBlocks,
+    input: &[f64],
+    k: usize,
+    out: &mut Vec<(usize, f64)>,
+) {
+    struct Scan<'a> {
+        blocks: &'a NodeBlocks,
+        input: &'a [f64],
+        k: usize,
+        out: &'a mut Vec<(usize, f64)>,
+    }
+    impl pulp::WithSimd for Scan<'_> {
+        type Output = ();
+        #[inline(always)]
+        fn with_simd<S: pulp::Simd>(self, _simd: S) {
+            scan_blocks(self.blocks, self.input, self.k, self.out)
+        }
+    }
+    pulp::Arch::new().dispatch(Scan {
+        blocks,
+        input,
+        k,
+        out,
+    })
+}
+
+#[inline(always)]
+#[allow(clippy::needless_range_loop)]
+fn scan_blocks(blocks: &NodeBlocks, input: &[f64], k: usize, out: &mut Vec<(usize, f64)>) {
+    out.clear();
+    let k = k.max(1);
+    let dim = blocks.dim;
+    let input = &input[..dim];
+    for (b, block) in blocks.values.chunks_exact(dim * LANES).enumerate() {
+        let mut acc = [0.0f64; LANES];
+        for (i, &x) in input.iter().enumerate() {
+            let w: &[f64; LANES] = block[i * LANES..(i + 1) * LANES]
+                .try_into()
+                .expect("a lane group");
+            for l in 0..LANES {
+                let d = w[l] - x;
+                acc[l] += d * d;
+            }
+        }
+        for (l, &d2) in acc.iter().enumerate() {
+            let node = b * LANES + l;
+            if node >= blocks.len {
+                break;
+            }
+            insert(out, k, node, d2);
+        }
+    }
+    out.iter_mut().for_each(|e| e.1 = e.1.sqrt());
+}
+
+/// Keeps `out` the `k` smallest `(node, d2)` seen, nearest first (ties keep the lower id first).
+#[inline(always)]
+fn insert(out: &mut Vec<(usize, f64)>, k: usize, node: usize, d2: f64) {
+    if out.len() == k && d2 >= out[k - 1].1 {
+        return;
+    }
+    let pos = out.iter().position(|&(_, e)| e > d2).unwrap_or(out.len());
+    if out.len() == k {
+        out.pop();
+    }
+    out.insert(pos, (node, d2));
 }
 
 /// The argmax of a histogram (values > 0 only; ties to the lowest id) and the winner's share of the sum.
@@ -212,6 +325,46 @@ mod tests {
         nearest(4, row, &[0.0, 0.0], 2, &mut out);
         assert_eq!(out.iter().map(|e| e.0).collect::<Vec<_>>(), vec![0, 1]);
         assert_eq!(out.capacity(), 3);
+    }
+
+    #[test]
+    fn the_blocked_scan_gives_the_plain_scans_nodes_and_distances_to_the_bit() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for (nodes, dim, k) in [
+            (1, 3, 1),
+            (7, 5, 3),
+            (8, 1, 9),
+            (23, 702, 9),
+            (40, 39, 5),
+            (3, 2, 1),
+        ] {
+            let mut w: Vec<f64> = (0..nodes * dim)
+                .map(|_| rng.random_range(-1.0..1.0))
+                .collect();
+            // Duplicates: ties go to the lower id in both scans.
+            if nodes > 4 {
+                let (a, b) = w.split_at_mut(dim);
+                b[dim..2 * dim].copy_from_slice(a);
+            }
+            let row = |n: usize| &w[dim * n..dim * (n + 1)];
+            let blocks = NodeBlocks::build(nodes, dim, row);
+            for _ in 0..5 {
+                let x: Vec<f64> = (0..dim).map(|_| rng.random_range(-1.0..1.0)).collect();
+                let (mut plain, mut blocked) = (Vec::new(), Vec::new());
+                nearest(nodes, row, &x, k, &mut plain);
+                nearest_blocked(&blocks, &x, k, &mut blocked);
+                assert_eq!(plain.len(), k.min(nodes));
+                let bits = |v: &[(usize, f64)]| {
+                    v.iter().map(|&(n, d)| (n, d.to_bits())).collect::<Vec<_>>()
+                };
+                assert_eq!(
+                    bits(&plain),
+                    bits(&blocked),
+                    "{nodes} nodes, dim {dim}, k {k}"
+                );
+            }
+        }
     }
 
     #[test]

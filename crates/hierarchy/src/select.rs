@@ -8,8 +8,6 @@
 //! deterministic and the results are gathered in order, so the choice does not depend on the thread
 //! count.
 
-use std::time::Instant;
-
 use features::encode::mirrored;
 use ndarray::Array2;
 use rayon::prelude::*;
@@ -18,7 +16,7 @@ use serde_json::json;
 use crate::config::variant::{variant, with_subsample};
 use crate::metrics::ConfusionMatrix;
 use crate::{
-    ArchitectureConfig, ConfigError, DataError, Hierarchy, Result, SlidingVote, TrainingSequence,
+    ArchitectureConfig, ConfigError, DataError, Result, SequenceVote, SlidingVote, TrainingSequence,
 };
 
 /// One labelled sequence of one person, as the model selection uses it.
@@ -60,8 +58,12 @@ pub struct Evaluation {
     /// Per decision, the majority of the last [`WINDOW_FRAMES`] frames' decisions (a live stream's
     /// smoothed label; fewer at the start of a sequence).
     pub window_confusion: ConfusionMatrix,
-    /// Per sequence (majority of decisions).
+    /// Per sequence, by the configuration's vote ([`ArchitectureConfig::sequence_vote`]).
     pub sequence_confusion: ConfusionMatrix,
+    /// Per sequence, by the majority of its decisions ([`SequenceVote::Majority`]).
+    pub sequence_confusion_majority: ConfusionMatrix,
+    /// Per sequence, by its summed label histograms ([`SequenceVote::Histograms`]).
+    pub sequence_confusion_histograms: ConfusionMatrix,
     /// Seconds training.
     pub train_seconds: f64,
     /// Frames trained on.
@@ -151,8 +153,9 @@ pub fn evaluate(
 }
 
 /// Trains `config` on `train` once and tests on `test` with each readout `(readout_neighbours,
-/// frame_window)` ([`Hierarchy::predict_sequence_readouts`]: the layers run once a sequence), one
-/// evaluation a readout, in order.
+/// frame_window)` ([`crate::Hierarchy::predict_sequence_readouts`]: the layers run once a sequence), one
+/// evaluation a readout, in order. The training goes through [`crate::memo`] (a repeated training is
+/// served from it when the memo is on).
 pub fn evaluate_readouts(
     config: &ArchitectureConfig,
     classes: &[String],
@@ -164,9 +167,7 @@ pub fn evaluate_readouts(
         .iter()
         .map(|s| TrainingSequence::labelled(s.poses.view(), s.label))
         .collect();
-    let started = Instant::now();
-    let (model, report) = Hierarchy::train(config, classes, &seqs, &mut |_| {})?;
-    let train_seconds = started.elapsed().as_secs_f64();
+    let (model, report, train_seconds) = crate::memo::train_memoised(config, classes, &seqs)?;
     let nodes: Vec<(String, usize)> = report
         .layers
         .iter()
@@ -178,6 +179,8 @@ pub fn evaluate_readouts(
             confusion: ConfusionMatrix::new(classes),
             window_confusion: ConfusionMatrix::new(classes),
             sequence_confusion: ConfusionMatrix::new(classes),
+            sequence_confusion_majority: ConfusionMatrix::new(classes),
+            sequence_confusion_histograms: ConfusionMatrix::new(classes),
             train_seconds,
             train_frames: report.frames,
             nodes: nodes.clone(),
@@ -195,6 +198,9 @@ pub fn evaluate_readouts(
                 e.window_confusion.add(s.label, l);
             }
             e.sequence_confusion.add(s.label, p.label);
+            e.sequence_confusion_majority.add(s.label, p.votes.majority);
+            e.sequence_confusion_histograms
+                .add(s.label, p.votes.histograms);
         }
     }
     Ok(out)
@@ -321,8 +327,22 @@ pub struct Validation {
     pub f_frame: f64,
     /// Macro F of the sliding-window majority.
     pub f_window: f64,
-    /// Sequence accuracy (majority of a sequence's decisions).
+    /// Sequence accuracy by the candidate's own vote ([`ArchitectureConfig::sequence_vote`]).
     pub sequence_accuracy: f64,
+    /// Sequence accuracy by the majority of the decisions.
+    pub sequence_accuracy_majority: f64,
+    /// Sequence accuracy by the summed label histograms.
+    pub sequence_accuracy_histograms: f64,
+}
+
+impl Validation {
+    /// Sequence accuracy by `vote`.
+    pub fn sequence_accuracy_by(&self, vote: SequenceVote) -> f64 {
+        match vote {
+            SequenceVote::Majority => self.sequence_accuracy_majority,
+            SequenceVote::Histograms => self.sequence_accuracy_histograms,
+        }
+    }
 }
 
 /// What [`select`] chose and measured.
@@ -332,14 +352,29 @@ pub struct Selection {
     pub candidate: usize,
     /// The chosen readout `(readout_neighbours, frame_window)`.
     pub readout: (usize, usize),
+    /// The chosen sequence vote: of the chosen candidate and readout, the vote with the higher mean
+    /// validation sequence accuracy (ties to the candidate's own).
+    pub sequence_vote: SequenceVote,
     /// Per candidate, per readout of its [`Candidate::readouts`] (in order), the validation scores.
     pub scores: Vec<Vec<Validation>>,
 }
 
 impl Selection {
-    /// The chosen candidate with the chosen readout in its architecture.
+    /// The chosen candidate with the chosen readout and sequence vote in its architecture.
     pub fn chosen(&self, grid: &[Candidate]) -> Candidate {
-        grid[self.candidate].with_readout(self.readout)
+        let mut c = grid[self.candidate].with_readout(self.readout);
+        c.config.sequence_vote = self.sequence_vote;
+        c
+    }
+
+    /// The validation scores of the chosen candidate and readout.
+    pub fn chosen_scores(&self, grid: &[Candidate]) -> Validation {
+        let r = grid[self.candidate]
+            .readouts
+            .iter()
+            .position(|&r| r == self.readout)
+            .expect("the chosen readout is one of the candidate's");
+        self.scores[self.candidate][r]
     }
 
     /// The scores as JSON: per candidate its name and, per readout, k, w and the scores.
@@ -350,7 +385,9 @@ impl Selection {
                 .map(|(c, sc)| {
                     json!({"candidate": c.name, "readouts": c.readouts.iter().zip(sc).map(|(&(k, w), v)| {
                         json!({"readout_neighbours": k, "frame_window": w, "f_frame": v.f_frame,
-                            "f_window": v.f_window, "sequence_accuracy": v.sequence_accuracy})
+                            "f_window": v.f_window, "sequence_accuracy": v.sequence_accuracy,
+                            "sequence_accuracy_majority": v.sequence_accuracy_majority,
+                            "sequence_accuracy_histograms": v.sequence_accuracy_histograms})
                     }).collect::<Vec<_>>()})
                 })
                 .collect(),
@@ -361,7 +398,8 @@ impl Selection {
 /// Scores each candidate with each of its readouts by leave-one-person-out over the training sequences
 /// (mean macro F per decision; one training a candidate and fold scores all its readouts); the choice is
 /// the best (candidate, readout) pair, ties to the first candidate, then the first readout (the chapter's
-/// (1, 1)).
+/// (1, 1)). The sequence vote is then chosen for that pair by mean validation sequence accuracy
+/// ([`Selection::sequence_vote`]): the same trainings score both votes.
 pub fn select(
     progress: &dyn SelectionProgress,
     grid: &[Candidate],
@@ -449,17 +487,27 @@ pub fn select_folds(
                 f_frame: 0.0,
                 f_window: 0.0,
                 sequence_accuracy: 0.0,
+                sequence_accuracy_majority: 0.0,
+                sequence_accuracy_histograms: 0.0,
             };
             for (_, e) in jobs.iter().zip(&folds).filter(|((jc, _), _)| *jc == c) {
                 let e = &e[r];
                 v.f_frame += e.confusion.metrics().f_score / n;
                 v.f_window += e.window_confusion.metrics().f_score / n;
                 v.sequence_accuracy += e.sequence_confusion.metrics().accuracy / n;
+                v.sequence_accuracy_majority +=
+                    e.sequence_confusion_majority.metrics().accuracy / n;
+                v.sequence_accuracy_histograms +=
+                    e.sequence_confusion_histograms.metrics().accuracy / n;
             }
             progress.say(format!(
                 "validation {name}, readout k {k} w {w}: mean F per frame {:.3}, per window {:.3}, \
-                 sequence accuracy {:.3}",
-                v.f_frame, v.f_window, v.sequence_accuracy
+                 sequence accuracy {:.3} (majority {:.3}, histograms {:.3})",
+                v.f_frame,
+                v.f_window,
+                v.sequence_accuracy,
+                v.sequence_accuracy_majority,
+                v.sequence_accuracy_histograms
             ));
             if best.is_none_or(|(_, _, f)| v.f_frame > f) {
                 best = Some((c, r, v.f_frame));
@@ -469,9 +517,21 @@ pub fn select_folds(
         scores.push(per_readout);
     }
     let (candidate, r, _) = best.ok_or(DataError::NoCandidates)?;
+    let own = grid[candidate].config.sequence_vote;
+    let other = match own {
+        SequenceVote::Majority => SequenceVote::Histograms,
+        SequenceVote::Histograms => SequenceVote::Majority,
+    };
+    let v = scores[candidate][r];
+    let sequence_vote = if v.sequence_accuracy_by(other) > v.sequence_accuracy_by(own) {
+        other
+    } else {
+        own
+    };
     Ok(Selection {
         candidate,
         readout: grid[candidate].readouts[r],
+        sequence_vote,
         scores,
     })
 }

@@ -10,7 +10,7 @@ use som_core::{GrowingNetwork, InferenceState};
 
 use crate::error::{DataError, HierarchyError, Result};
 use crate::model::{assemble, Hierarchy, Source};
-use crate::readout::{nearest, Readout};
+use crate::readout::{nearest_blocked, NodeBlocks, Readout};
 use crate::vote::{Decision, DecisionBlock, SlidingVote};
 
 /// What one layer did on the current frame.
@@ -68,6 +68,9 @@ pub struct Stream<'m> {
     readout: Readout,
     /// The top layer's nearest nodes of the current frame (capacity `readout_neighbours`).
     near: Vec<(usize, f64)>,
+    /// With more than one neighbour read, the top's weights blocked for the scan (the plain scan's
+    /// result to the bit, eight distances side by side).
+    top_blocks: Option<NodeBlocks>,
 }
 
 impl<'m> Stream<'m> {
@@ -109,6 +112,10 @@ impl<'m> Stream<'m> {
                 model.labels.classes(),
             ),
             near: Vec::with_capacity(model.config.readout_neighbours.max(1)),
+            top_blocks: (model.config.readout_neighbours > 1).then(|| {
+                let net = &layers[layers.len() - 1].network;
+                NodeBlocks::build(net.node_count(), net.dim(), |n| net.weight(n))
+            }),
         }
     }
 
@@ -142,6 +149,7 @@ impl<'m> Stream<'m> {
             + self.activations.capacity()
             + self.readout.footprint()
             + self.near.capacity() * 2
+            + self.top_blocks.as_ref().map_or(0, NodeBlocks::footprint)
     }
 
     /// Pushes one frame's raw pose (the model's pose dimension, finite). Motion is computed inside from
@@ -235,15 +243,12 @@ impl<'m> Stream<'m> {
         let (label, confidence, decision) = if top.ready {
             let k = self.readout.neighbours();
             if k > 1 {
-                let net = &layers[layers.len() - 1].network;
+                let blocks = self
+                    .top_blocks
+                    .as_ref()
+                    .expect("built by Stream::new whenever more than one neighbour is read");
                 let input = &self.inputs[layers.len() - 1];
-                nearest(
-                    net.node_count(),
-                    |n| net.weight(n),
-                    input,
-                    k,
-                    &mut self.near,
-                );
+                nearest_blocked(blocks, input, k, &mut self.near);
             } else {
                 self.near.clear();
                 self.near.push((top.node, top.quantization_error));

@@ -13,7 +13,7 @@ use crate::config::{ArchitectureConfig, Input, Labelling, Pool, SequenceVote};
 use crate::error::{DataError, HierarchyError, Result};
 use crate::labels::LabelTable;
 use crate::normalize::Scaler;
-use crate::readout::{argmax, nearest, Readout};
+use crate::readout::{argmax, nearest_blocked, NodeBlocks, Readout};
 use crate::vote::{majority, Decision, DecisionBlock};
 
 /// Where a layer's input comes from, resolved to indices.
@@ -199,10 +199,33 @@ pub struct SequencePrediction {
     /// The decisions (one per `decision_interval` ready frames).
     pub decisions: Vec<Decision>,
     /// The sequence's label: the majority of the decisions (ties to the lowest id), or the argmax of the
-    /// summed label histograms ([`crate::SequenceVote`]).
+    /// summed label histograms, as the configuration's [`crate::SequenceVote`] says.
     pub label: Option<u32>,
+    /// The sequence's label by each vote (`label` is the configured one's), so that a model selection
+    /// can choose the vote without running the sequence again.
+    #[serde(default)]
+    pub votes: SequenceVotes,
     /// Per layer (training order), the BMU of each frame from the layer's start on.
     pub layers: Vec<Vec<Bmu>>,
+}
+
+/// A sequence's label by each [`SequenceVote`].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SequenceVotes {
+    /// The majority of the decisions' labels (ties to the lowest id).
+    pub majority: Option<u32>,
+    /// The argmax of the summed, normalised label histograms of the ready frames.
+    pub histograms: Option<u32>,
+}
+
+impl SequenceVotes {
+    /// The label by `vote`.
+    pub fn get(&self, vote: SequenceVote) -> Option<u32> {
+        match vote {
+            SequenceVote::Majority => self.majority,
+            SequenceVote::Histograms => self.histograms,
+        }
+    }
 }
 
 /// A trained pose-motion hierarchy. Build with [`Hierarchy::train`], infer with

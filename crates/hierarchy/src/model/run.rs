@@ -440,13 +440,16 @@ impl Hierarchy {
         let near: Vec<Vec<(usize, f64)>> = if k_max > 1 {
             let inputs = self.layer_inputs(top, &trace);
             let net = &top.network;
+            // One blocked copy of the top's weights for all the frames (the scan's result is the plain
+            // scan's, `readout::nearest`, to the bit).
+            let blocks = NodeBlocks::build(net.node_count(), net.dim(), |n| net.weight(n));
             inputs
                 .rows()
                 .into_iter()
                 .map(|r| {
                     let mut out = Vec::with_capacity(k_max);
                     let x = r.as_slice().expect("standard layout");
-                    nearest(net.node_count(), |n| net.weight(n), x, k_max, &mut out);
+                    nearest_blocked(&blocks, x, k_max, &mut out);
                     out
                 })
                 .collect()
@@ -470,20 +473,20 @@ impl Hierarchy {
                     if let Some(d) = block.push(t, label, confidence) {
                         decisions.push(d);
                     }
-                    if self.config.sequence_vote == SequenceVote::Histograms {
-                        if readout.neighbours() > 1 {
-                            let h = readout.last_frame();
-                            sequence_sum.iter_mut().zip(h).for_each(|(s, &v)| *s += v);
-                        } else {
-                            // The BMU's histogram, as before the readout options.
-                            let h = self.labels.histogram(b.node);
-                            let total: f64 = h.iter().sum();
-                            if total > 0.0 {
-                                sequence_sum
-                                    .iter_mut()
-                                    .zip(h)
-                                    .for_each(|(s, &v)| *s += v / total);
-                            }
+                    // Both votes are formed (the summed histograms cost one pass over the classes);
+                    // the configuration's gives `label`.
+                    if readout.neighbours() > 1 {
+                        let h = readout.last_frame();
+                        sequence_sum.iter_mut().zip(h).for_each(|(s, &v)| *s += v);
+                    } else {
+                        // The BMU's histogram, as before the readout options.
+                        let h = self.labels.histogram(b.node);
+                        let total: f64 = h.iter().sum();
+                        if total > 0.0 {
+                            sequence_sum
+                                .iter_mut()
+                                .zip(h)
+                                .for_each(|(s, &v)| *s += v / total);
                         }
                     }
                     FramePrediction {
@@ -504,14 +507,15 @@ impl Hierarchy {
                 };
                 frames.push(fp);
             }
-            let label = match self.config.sequence_vote {
-                SequenceVote::Majority => majority(decisions.iter().map(|d| d.label), classes),
-                SequenceVote::Histograms => argmax(&sequence_sum).0,
+            let votes = SequenceVotes {
+                majority: majority(decisions.iter().map(|d| d.label), classes),
+                histograms: argmax(&sequence_sum).0,
             };
             out.push(SequencePrediction {
                 frames,
                 decisions,
-                label,
+                label: votes.get(self.config.sequence_vote),
+                votes,
                 layers: trace.bmus.clone(),
             });
         }

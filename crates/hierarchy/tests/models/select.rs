@@ -82,6 +82,24 @@ fn model_selection_leaves_one_subject_out_and_does_not_depend_on_the_thread_coun
             / 3.0;
         assert!((one.scores[0][r].f_frame - mean).abs() < 1e-12);
     }
+    // The sequence vote: of the chosen pair, the vote with the higher validation sequence accuracy (a
+    // tie keeps the candidate's own), and `chosen` carries it.
+    let v = one.scores[one.candidate][r];
+    let own = grid[one.candidate].config.sequence_vote;
+    let want = if v.sequence_accuracy_majority > v.sequence_accuracy_histograms {
+        hierarchy::SequenceVote::Majority
+    } else if v.sequence_accuracy_histograms > v.sequence_accuracy_majority {
+        hierarchy::SequenceVote::Histograms
+    } else {
+        own
+    };
+    assert_eq!(one.sequence_vote, want);
+    assert_eq!(one.chosen(&grid).config.sequence_vote, want);
+    assert_eq!(
+        v.sequence_accuracy.to_bits(),
+        v.sequence_accuracy_by(own).to_bits(),
+        "the candidate's own vote is one of the two"
+    );
     assert!(matches!(
         select::select(&(), &[], &names, &refs),
         Err(HierarchyError::Data(DataError::NoCandidates))
@@ -134,7 +152,46 @@ fn readouts_scored_in_one_training_equal_a_config_with_that_readout() {
         assert_eq!(one.confusion, e.confusion, "readout {k} {w}");
         assert_eq!(one.sequence_confusion, e.sequence_confusion);
         assert_eq!(one.window_confusion, e.window_confusion);
+        assert_eq!(
+            one.sequence_confusion_majority,
+            e.sequence_confusion_majority
+        );
+        assert_eq!(
+            one.sequence_confusion_histograms,
+            e.sequence_confusion_histograms
+        );
     }
+}
+
+#[test]
+fn both_sequence_votes_come_with_every_prediction_and_the_configured_one_is_the_label() {
+    use hierarchy::{Hierarchy, SequenceVote, TrainingSequence};
+    let (names, labelled) = labelled(|s, l| s < 2 && l < 3);
+    let classes = names[..3].to_vec();
+    let seqs: Vec<TrainingSequence> = labelled
+        .iter()
+        .filter(|s| s.subject == 0)
+        .map(|s| TrainingSequence::labelled(s.poses.view(), s.label))
+        .collect();
+    let mut by_vote = Vec::new();
+    for vote in [SequenceVote::Majority, SequenceVote::Histograms] {
+        let mut arch = small(ArchitectureConfig::architecture_a());
+        arch.sequence_vote = vote;
+        let (model, _) = Hierarchy::train(&arch, &classes, &seqs, &mut |_| {}).unwrap();
+        let mut votes = Vec::new();
+        for s in labelled.iter().filter(|s| s.subject == 1) {
+            let p = model.predict_sequence(s.poses.view()).unwrap();
+            assert_eq!(p.label, p.votes.get(vote));
+            assert_eq!(
+                p.votes.majority,
+                hierarchy::majority(p.decisions.iter().map(|d| d.label), classes.len())
+            );
+            votes.push(p.votes);
+        }
+        by_vote.push(votes);
+    }
+    // The vote changes only how the sequence is labelled, not training or the frames.
+    assert_eq!(by_vote[0], by_vote[1]);
 }
 
 #[test]
@@ -243,4 +300,57 @@ fn scaling_the_thresholds_by_one_leaves_the_architecture_as_it_is() {
     }
     assert_eq!(scale_thresholds(&a, 1.0), a);
     assert_ne!(scale_thresholds(&a, 2.0), a);
+}
+
+#[test]
+fn the_memo_hands_out_the_model_a_new_training_makes() {
+    use hierarchy::memo::{set_capacity, stats, train_memoised};
+    use hierarchy::{Hierarchy, SequenceVote, TrainingSequence};
+    let (names, labelled) = labelled(|s, l| s == 0 && l < 3);
+    let classes = names[..3].to_vec();
+    let seqs: Vec<TrainingSequence> = labelled
+        .iter()
+        .map(|s| TrainingSequence::labelled(s.poses.view(), s.label))
+        .collect();
+    let arch = small(ArchitectureConfig::architecture_a());
+    let (fresh, fresh_report) = Hierarchy::train(&arch, &classes, &seqs, &mut |_| {}).unwrap();
+    // Other tests of this binary may train meanwhile (through the memo once it is on): a large
+    // capacity keeps this test's entry, and the counts are compared as lower bounds.
+    set_capacity(256);
+    let (first, report, seconds) = train_memoised(&arch, &classes, &seqs).unwrap();
+    assert_eq!(
+        first, fresh,
+        "the memo's first training is a plain training"
+    );
+    let nodes =
+        |r: &hierarchy::TrainingReport| r.layers.iter().map(|l| l.nodes).collect::<Vec<_>>();
+    assert_eq!(nodes(&report), nodes(&fresh_report));
+    assert!(seconds > 0.0);
+    // The same training with another readout and vote: served from the memo, with the asked readout.
+    let mut other = arch.clone();
+    other.readout_neighbours = 3;
+    other.frame_window = 15;
+    other.sequence_vote = SequenceVote::Histograms;
+    let (hits, _) = stats();
+    let (second, _, again) = train_memoised(&other, &classes, &seqs).unwrap();
+    assert!(stats().0 > hits, "a repeated training is a hit");
+    assert_eq!(
+        again.to_bits(),
+        seconds.to_bits(),
+        "the first training's time"
+    );
+    assert_eq!(second.config(), &other);
+    let (direct, _) = Hierarchy::train(&other, &classes, &seqs, &mut |_| {}).unwrap();
+    assert_eq!(second, direct);
+    // Another seed, or other data, is another training.
+    let mut seeded = arch.clone();
+    seeded.seed += 1;
+    let (_, misses) = stats();
+    let (third, _, _) = train_memoised(&seeded, &classes, &seqs).unwrap();
+    assert!(stats().1 > misses, "another seed is trained");
+    assert_ne!(third, fresh);
+    let (_, misses) = stats();
+    let (fourth, _, _) = train_memoised(&arch, &classes, &seqs[1..]).unwrap();
+    assert!(stats().1 > misses, "other sequences are trained");
+    assert_ne!(fourth, fresh);
 }

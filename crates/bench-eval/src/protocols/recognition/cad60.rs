@@ -73,11 +73,15 @@ pub(super) fn split_protocol(
     };
     let candidate = &candidate;
     let all: Vec<&LabelledSequence> = data.sequences.iter().collect();
-    // Job 0: the test split; then one job per person for leave-one-person-out.
+    // Job 0: the test split; then one job per person for leave-one-person-out (the fold that leaves out
+    // the test split's persons is the test split: it is not trained twice).
+    let persons: Vec<Vec<u32>> = if lopo {
+        subjects(&all).into_iter().map(|s| vec![s]).collect()
+    } else {
+        Vec::new()
+    };
     let mut jobs: Vec<Vec<u32>> = vec![test_subjects.to_vec()];
-    if lopo {
-        jobs.extend(subjects(&all).into_iter().map(|s| vec![s]));
-    }
+    jobs.extend(persons.iter().filter(|p| *p != test_subjects).cloned());
     ctx.stage(
         "hierarchies trained and tested (the test split, then one per person left out)",
         jobs.len(),
@@ -98,6 +102,19 @@ pub(super) fn split_protocol(
         Ok(e?)
     })?;
     let test_eval = evals.remove(0);
+    let fold_evals: Vec<(&Vec<u32>, &Evaluation)> = {
+        let mut rest = jobs[1..].iter().zip(&evals);
+        persons
+            .iter()
+            .map(|p| {
+                if p == test_subjects {
+                    (p, &test_eval)
+                } else {
+                    rest.next().expect("one job a fold but the test split's")
+                }
+            })
+            .collect()
+    };
     ctx.say(format!(
         "test: F {:.3}, trained {} frames in {:.1} s",
         test_eval.confusion.metrics().f_score,
@@ -113,8 +130,8 @@ pub(super) fn split_protocol(
             sequence_accuracy: 0.0,
             folds: Vec::new(),
         };
-        let n = evals.len().max(1) as f64;
-        for (held, e) in jobs[1..].iter().zip(&evals) {
+        let n = fold_evals.len().max(1) as f64;
+        for &(held, e) in &fold_evals {
             let m = e.confusion.metrics();
             let wm = e.window_confusion.metrics();
             let sa = e.sequence_confusion.metrics().accuracy;
@@ -269,6 +286,17 @@ pub(super) fn grid_table(grid: &[Candidate], selection: Option<&Selection>) -> S
 pub(super) fn readout_section(candidate: &Candidate, sel: &Selection) -> Result<String> {
     let scores = &sel.scores[sel.candidate];
     let (k, w) = sel.readout;
+    let chosen = candidate
+        .readouts
+        .iter()
+        .position(|&r| r == sel.readout)
+        .map(|i| scores[i])
+        .ok_or_else(|| {
+            anyhow::anyhow!(
+                "the chosen readout {:?} is not the candidate's",
+                sel.readout
+            )
+        })?;
     let mut ks: Vec<usize> = candidate.readouts.iter().map(|r| r.0).collect();
     ks.dedup();
     let mut ws: Vec<usize> = candidate.readouts.iter().map(|r| r.1).collect();
@@ -311,8 +339,20 @@ pub(super) fn readout_section(candidate: &Candidate, sel: &Selection) -> Result<
             ("w", w.to_string()),
             ("candidate", candidate.name.clone()),
             ("table", markdown_table(&header, &rows)),
+            ("own_vote", vote_name(candidate.config.sequence_vote).into()),
+            ("majority", pct(chosen.sequence_accuracy_majority)),
+            ("histograms", pct(chosen.sequence_accuracy_histograms)),
+            ("vote", vote_name(sel.sequence_vote).into()),
         ],
     )
+}
+
+/// The words for a sequence vote.
+pub(super) fn vote_name(vote: SequenceVote) -> &'static str {
+    match vote {
+        SequenceVote::Majority => "majority of the decisions",
+        SequenceVote::Histograms => "summed label histograms",
+    }
 }
 
 /// Architecture A as the recognition protocols start from (one epoch a layer when `ctx.quick`).
@@ -458,7 +498,13 @@ pub(super) fn new_person(
             prose.text("row_window", &[("window", WINDOW_FRAMES.to_string())])?,
             &wm,
         ),
-        ours(words("row_sequence")?, &sm),
+        ours(
+            prose.text(
+                "row_sequence",
+                &[("vote", vote_name(r.candidate.config.sequence_vote).into())],
+            )?,
+            &sm,
+        ),
     ];
     let split_train: Vec<&LabelledSequence> = data
         .sequences

@@ -56,7 +56,7 @@ use features::body_model::skeleton_body_model;
 use features::missing::{fill_missing, RECOGNITION};
 use features::synth::{generate, Action, SynthConfig};
 use features::{Layout, SkeletonSequence};
-use hierarchy::ArchitectureConfig;
+use hierarchy::{ArchitectureConfig, SequenceVote};
 use ndarray::Array2;
 use serde_json::json;
 
@@ -319,16 +319,29 @@ mod tests {
             f_frame: f,
             f_window: f,
             sequence_accuracy: f,
+            sequence_accuracy_majority: f,
+            sequence_accuracy_histograms: 1.0 - f,
         };
         let sel = Selection {
             candidate: 0,
             readout: (1, 5),
+            sequence_vote: SequenceVote::Histograms,
             scores: vec![vec![v(0.5), v(0.75), v(0.25)]],
         };
         let text = readout_section(&candidate, &sel).unwrap();
         assert!(text.contains("(chosen)"), "{text}");
         assert!(text.contains("departure from the chapter"), "{text}");
         assert!(text.contains("chosen k 1, w 5"), "{text}");
+        // The readout (1, 5) scores 75 by the majority and 25 by the histograms; the selection said
+        // histograms, and the text reports what it was given.
+        assert!(
+            text.contains("75.0 by the majority of the decisions and 25.0 by the argmax"),
+            "{text}"
+        );
+        assert!(
+            text.contains("chosen (a tie keeps the candidate's own): summed label histograms"),
+            "{text}"
+        );
     }
 
     /// Every placeholder of the shared text (prose/recognition.toml), of prose/cad60-new-person.toml and

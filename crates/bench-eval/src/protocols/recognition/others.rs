@@ -318,7 +318,8 @@ pub(super) fn cross_subject(
                 ("config", config.to_toml_string()),
             ],
         )?);
-        let e = evaluate(&config, &data.classes, &train, &test)?;
+        // The chosen candidate as validated: with its mirrored training copies when it asks for them.
+        let e = evaluate_candidate(&chosen, &data.classes, &train, &test)?;
         let m = e.confusion.metrics();
         let sm = e.sequence_confusion.metrics();
         ctx.say(format!("{id} {arch}: F {:.3}", m.f_score));

@@ -2,7 +2,7 @@
 //! [`report_probes`] with the words of `prose/recognition-probes.toml`.
 
 use anyhow::{Context as _, Result};
-use hierarchy::{Hierarchy, TrainingSequence};
+use hierarchy::TrainingSequence;
 use ndarray::Array2;
 use som_core::GrowingNetwork;
 
@@ -98,7 +98,8 @@ pub fn measure_probes(
             .iter()
             .map(|s| TrainingSequence::labelled(s.poses.view(), s.label))
             .collect();
-        let (model, _) = Hierarchy::train(&candidate.config, classes, &seqs, &mut |_| {})
+        // The model selection trained the same folds: through the memo, they are not trained again.
+        let (model, _, _) = hierarchy::memo::train_memoised(&candidate.config, classes, &seqs)
             .with_context(|| format!("probe fold without person {p}"))?;
         let layers = model.layers();
         let start = model.warm_up().max(1);

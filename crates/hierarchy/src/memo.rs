@@ -1,0 +1,163 @@
+//! An opt-in memo of trained hierarchies, shared by the whole process: [`train_memoised`] trains a
+//! configuration on some sequences once and hands out copies when the same training is asked for again.
+//!
+//! The recognition protocols train the same configuration on the same persons more than once: the
+//! locations protocol repeats the chapter split's model selection, the per-layer probes repeat the
+//! selection's folds of the chosen candidate, a leave-one-person-out fold repeats the test split. Training
+//! is deterministic (the configuration's seed), so a remembered model is the model a new training would
+//! make, bit for bit; the memo changes only the time.
+//!
+//! Off by default (capacity 0): a library user training once gains nothing and would keep the models in
+//! memory. [`set_capacity`] turns it on (`bench-eval run` does). The key is a SHA-256 digest of the
+//! configuration with its readout settings left out (they do not enter training, see
+//! [`training_key`]), the class names and every training sequence (labels and the bits of every pose
+//! value). At most `capacity` models are kept, the least recently used leaving first; which one leaves
+//! changes the time, never a result.
+
+use std::collections::VecDeque;
+use std::sync::{Arc, Mutex};
+
+use sha2::{Digest, Sha256};
+
+use crate::{
+    ArchitectureConfig, Hierarchy, Result, SequenceVote, TrainingReport, TrainingSequence,
+};
+
+/// A remembered training: the model, its report, and the seconds the training took.
+type Entry = Arc<(Hierarchy, TrainingReport, f64)>;
+
+struct Memo {
+    capacity: usize,
+    entries: VecDeque<([u8; 32], Entry)>,
+    hits: u64,
+    misses: u64,
+}
+
+static MEMO: Mutex<Memo> = Mutex::new(Memo {
+    capacity: 0,
+    entries: VecDeque::new(),
+    hits: 0,
+    misses: 0,
+});
+
+fn memo() -> std::sync::MutexGuard<'static, Memo> {
+    // A panic while holding the lock leaves the list consistent (every change is one push or remove).
+    MEMO.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Keeps at most `models` trained hierarchies (0 turns the memo off and empties it).
+pub fn set_capacity(models: usize) {
+    let mut m = memo();
+    m.capacity = models;
+    while m.entries.len() > models {
+        m.entries.pop_front();
+    }
+}
+
+/// Trainings served from the memo and trainings run, since the process started.
+pub fn stats() -> (u64, u64) {
+    let m = memo();
+    (m.hits, m.misses)
+}
+
+/// The configuration as it enters training: the readout settings (`readout_neighbours`,
+/// `frame_window`, `sequence_vote`), which only inference reads, set to their defaults.
+pub fn training_key(config: &ArchitectureConfig) -> ArchitectureConfig {
+    let mut c = config.clone();
+    c.readout_neighbours = 1;
+    c.frame_window = 1;
+    c.sequence_vote = SequenceVote::Majority;
+    c
+}
+
+fn digest(
+    config: &ArchitectureConfig,
+    classes: &[String],
+    seqs: &[TrainingSequence<'_>],
+) -> [u8; 32] {
+    let mut h = Sha256::new();
+    h.update(training_key(config).to_toml_string().as_bytes());
+    h.update((classes.len() as u64).to_le_bytes());
+    for c in classes {
+        h.update((c.len() as u64).to_le_bytes());
+        h.update(c.as_bytes());
+    }
+    h.update((seqs.len() as u64).to_le_bytes());
+    let label = |l: Option<u32>| l.map_or(u64::MAX, u64::from).to_le_bytes();
+    for s in seqs {
+        h.update((s.poses.nrows() as u64).to_le_bytes());
+        h.update((s.poses.ncols() as u64).to_le_bytes());
+        h.update(label(s.label));
+        match s.frame_labels {
+            None => h.update([0u8]),
+            Some(fl) => {
+                h.update([1u8]);
+                h.update((fl.len() as u64).to_le_bytes());
+                for &l in fl {
+                    h.update(label(l));
+                }
+            }
+        }
+        let mut bytes = Vec::with_capacity(s.poses.len() * 8);
+        for &v in s.poses.iter() {
+            bytes.extend_from_slice(&v.to_bits().to_le_bytes());
+        }
+        h.update(&bytes);
+    }
+    h.finalize().into()
+}
+
+/// [`Hierarchy::train`] through the memo: the model (with `config`'s own readout settings), its report
+/// and the seconds its training took (the first time; a copy from the memo costs almost nothing). With
+/// the memo off, a plain training.
+pub fn train_memoised(
+    config: &ArchitectureConfig,
+    classes: &[String],
+    seqs: &[TrainingSequence<'_>],
+) -> Result<(Hierarchy, TrainingReport, f64)> {
+    let train = || -> Result<(Hierarchy, TrainingReport, f64)> {
+        let started = std::time::Instant::now();
+        let (model, report) = Hierarchy::train(config, classes, seqs, &mut |_| {})?;
+        Ok((model, report, started.elapsed().as_secs_f64()))
+    };
+    if memo().capacity == 0 {
+        return train();
+    }
+    let key = digest(config, classes, seqs);
+    let found = {
+        let mut m = memo();
+        match m.entries.iter().position(|(k, _)| *k == key) {
+            Some(i) => {
+                let e = m.entries.remove(i).expect("a position of the list");
+                m.entries.push_back(e.clone());
+                m.hits += 1;
+                Some(e.1)
+            }
+            None => None,
+        }
+    };
+    let entry = match found {
+        Some(e) => e,
+        None => {
+            // Trained outside the lock: other folds train meanwhile. Two identical trainings running at
+            // once both train (and make the same model).
+            let e: Entry = Arc::new(train()?);
+            let mut m = memo();
+            m.misses += 1;
+            if m.capacity > 0 && !m.entries.iter().any(|(k, _)| *k == key) {
+                m.entries.push_back((key, e.clone()));
+                while m.entries.len() > m.capacity {
+                    m.entries.pop_front();
+                }
+            }
+            e
+        }
+    };
+    let (model, report, seconds) = &*entry;
+    let mut model = model.clone();
+    model.config.readout_neighbours = config.readout_neighbours;
+    model.config.frame_window = config.frame_window;
+    model.config.sequence_vote = config.sequence_vote;
+    debug_assert_eq!(&model.config, config);
+    Ok((model, report.clone(), *seconds))
+}
