@@ -4,13 +4,13 @@
 //! training sequences only ([`select`]). The recognition protocols of `bench-eval` and its `fit` command
 //! use it; so can anyone with labelled skeleton sequences of several people.
 //!
-//! Folds and candidates train in parallel on rayon's pool (`RAYON_NUM_THREADS`); training is
+//! Folds and candidates train in parallel on rayon's pool (`RAYON_NUM_THREADS`), the costliest first
+//! ([`longest_first`]); training is
 //! deterministic and the results are gathered in order, so the choice does not depend on the thread
 //! count.
 
 use features::encode::mirrored;
 use ndarray::Array2;
-use rayon::prelude::*;
 use serde_json::json;
 
 use crate::config::variant::{variant, with_subsample};
@@ -438,45 +438,54 @@ pub fn select_folds(
         "validation folds (candidates x training persons left out)",
         jobs.len(),
     );
-    let folds: Vec<Vec<Evaluation>> = jobs
-        .par_iter()
-        .map(|&(c, f)| {
-            let left_out = &groups[f];
-            let inner_train: Vec<&LabelledSequence> = train
-                .iter()
-                .copied()
-                .filter(|s| !left_out.contains(&s.subject))
-                .collect();
-            let inner_test: Vec<&LabelledSequence> = train
-                .iter()
-                .copied()
-                .filter(|s| left_out.contains(&s.subject))
-                .collect();
-            let p = match left_out.as_slice() {
-                [one] => format!("person {one}"),
-                many => format!("persons {many:?}"),
-            };
-            let e = evaluate_candidate_readouts(
-                &grid[c],
-                classes,
-                &inner_train,
-                &inner_test,
-                &grid[c].readouts,
-            )?;
-            let best = e
-                .iter()
-                .map(|e| e.confusion.metrics().f_score)
-                .fold(f64::NEG_INFINITY, f64::max);
-            progress.say(format!(
-                "  {} without {p}: F {:.3} (readout {:?}), best readout F {best:.3}",
-                grid[c].name,
-                e[0].confusion.metrics().f_score,
-                grid[c].readouts[0],
-            ));
-            progress.advance();
-            Ok(e)
-        })
-        .collect::<Result<_>>()?;
+    // Longest first (an estimate from the training frames, the mirrored copies and the layers' sizes), so
+    // that the last fold to finish is a short one; the results are gathered by job, so the order changes
+    // the wall time only.
+    let cost = |&(c, f): &(usize, usize)| -> f64 {
+        let frames: usize = train
+            .iter()
+            .filter(|s| !groups[f].contains(&s.subject))
+            .map(|s| s.poses.nrows())
+            .sum();
+        let copies = if grid[c].mirror { 2.0 } else { 1.0 };
+        frames as f64 * copies * training_weight(&grid[c].config)
+    };
+    let folds: Vec<Vec<Evaluation>> = longest_first(&jobs, cost, |&(c, f)| {
+        let left_out = &groups[f];
+        let inner_train: Vec<&LabelledSequence> = train
+            .iter()
+            .copied()
+            .filter(|s| !left_out.contains(&s.subject))
+            .collect();
+        let inner_test: Vec<&LabelledSequence> = train
+            .iter()
+            .copied()
+            .filter(|s| left_out.contains(&s.subject))
+            .collect();
+        let p = match left_out.as_slice() {
+            [one] => format!("person {one}"),
+            many => format!("persons {many:?}"),
+        };
+        let e = evaluate_candidate_readouts(
+            &grid[c],
+            classes,
+            &inner_train,
+            &inner_test,
+            &grid[c].readouts,
+        )?;
+        let best = e
+            .iter()
+            .map(|e| e.confusion.metrics().f_score)
+            .fold(f64::NEG_INFINITY, f64::max);
+        progress.say(format!(
+            "  {} without {p}: F {:.3} (readout {:?}), best readout F {best:.3}",
+            grid[c].name,
+            e[0].confusion.metrics().f_score,
+            grid[c].readouts[0],
+        ));
+        progress.advance();
+        Ok(e)
+    })?;
     let n = groups.len().max(1) as f64;
     let mut scores = Vec::new();
     let mut best: Option<(usize, usize, f64)> = None;
@@ -534,6 +543,56 @@ pub fn select_folds(
         sequence_vote,
         scores,
     })
+}
+
+/// A training's relative cost per frame: over the layers, node cap x inputs x window x epochs /
+/// subsampling (the scan's work grows with the nodes and the input's length). Only orders the folds.
+fn training_weight(config: &ArchitectureConfig) -> f64 {
+    config
+        .layers
+        .iter()
+        .map(|l| {
+            (l.network.max_nodes() * l.inputs.len().max(1) * l.window.max(1) * l.epochs.max(1))
+                as f64
+                / l.subsample.max(1) as f64
+        })
+        .sum()
+}
+
+/// Runs `work` on every job on rayon's pool, the costliest first by `cost` (ties in job order): each
+/// worker takes the next job of that order when it is free. The results come back in job order (the
+/// first error in job order, if any), so they do not depend on the order run or the thread count.
+pub fn longest_first<J: Sync, T: Send>(
+    jobs: &[J],
+    cost: impl Fn(&J) -> f64,
+    work: impl Fn(&J) -> Result<T> + Sync,
+) -> Result<Vec<T>> {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::sync::Mutex;
+    let costs: Vec<f64> = jobs.iter().map(cost).collect();
+    let mut order: Vec<usize> = (0..jobs.len()).collect();
+    order.sort_by(|&a, &b| costs[b].total_cmp(&costs[a]).then(a.cmp(&b)));
+    let next = AtomicUsize::new(0);
+    let slots: Vec<Mutex<Option<Result<T>>>> = jobs.iter().map(|_| Mutex::new(None)).collect();
+    let workers = rayon::current_num_threads().clamp(1, jobs.len().max(1));
+    rayon::scope(|scope| {
+        for _ in 0..workers {
+            scope.spawn(|_| {
+                while let Some(&j) = order.get(next.fetch_add(1, Ordering::Relaxed)) {
+                    let r = work(&jobs[j]);
+                    *slots[j].lock().unwrap_or_else(|e| e.into_inner()) = Some(r);
+                }
+            });
+        }
+    });
+    slots
+        .into_iter()
+        .map(|m| {
+            m.into_inner()
+                .unwrap_or_else(|e| e.into_inner())
+                .expect("every job is taken by a worker")
+        })
+        .collect()
 }
 
 /// The default candidates of the model selection (bench-eval's `SOM_RECOG_GRID`, `;`-separated specs,

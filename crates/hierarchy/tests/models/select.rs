@@ -354,3 +354,64 @@ fn the_memo_hands_out_the_model_a_new_training_makes() {
     assert!(stats().1 > misses, "other sequences are trained");
     assert_ne!(fourth, fresh);
 }
+
+#[test]
+fn longest_first_runs_the_costliest_first_and_answers_in_job_order() {
+    use hierarchy::select::longest_first;
+    use std::sync::Mutex;
+    let jobs: Vec<u32> = vec![3, 9, 1, 9, 5];
+    let run = |threads: usize| {
+        let started = Mutex::new(Vec::new());
+        let out = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                longest_first(
+                    &jobs,
+                    |&j| f64::from(j),
+                    |&j| {
+                        started.lock().unwrap().push(j);
+                        Ok(j * 10)
+                    },
+                )
+            })
+            .unwrap();
+        (out, started.into_inner().unwrap())
+    };
+    let (one, order) = run(1);
+    assert_eq!(one, vec![30, 90, 10, 90, 50], "results in job order");
+    assert_eq!(
+        order,
+        vec![9, 9, 5, 3, 1],
+        "one worker takes the costliest first"
+    );
+    let (two, mut started) = run(2);
+    assert_eq!(two, one);
+    started.sort();
+    assert_eq!(started, vec![1, 3, 5, 9, 9], "every job runs once");
+    // The first error in job order, whatever ran first.
+    let r = longest_first(
+        &jobs,
+        |&j| f64::from(j),
+        |&j| {
+            if j == 3 || j == 5 {
+                Err(hierarchy::HierarchyError::Data(
+                    hierarchy::DataError::NoCandidates,
+                ))
+            } else {
+                Ok(j)
+            }
+        },
+    );
+    assert!(matches!(
+        r,
+        Err(hierarchy::HierarchyError::Data(
+            hierarchy::DataError::NoCandidates
+        ))
+    ));
+    let empty: Vec<u32> = Vec::new();
+    assert!(longest_first(&empty, |_| 0.0, |&j| Ok(j))
+        .unwrap()
+        .is_empty());
+}

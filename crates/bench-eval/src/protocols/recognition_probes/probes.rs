@@ -8,8 +8,8 @@ use som_core::GrowingNetwork;
 
 use super::{knn_classify, pct, prose, K};
 use crate::metrics::ConfusionMatrix;
-use crate::protocols::markdown_table;
 use crate::protocols::recognition::{candidate_sets, subjects, Candidate, LabelledSequence};
+use crate::protocols::{markdown_table, try_parallel_map};
 
 /// One representation's features of the probed frames: train rows and test rows.
 struct Rep {
@@ -76,6 +76,13 @@ pub fn probes(
     report_probes(&measure_probes(candidate, classes, train)?)
 }
 
+/// One fold's probe scores (the sums of [`ProbeResult`] over one fold).
+struct FoldProbe {
+    accs: Vec<Acc>,
+    decision: [f64; 4],
+    purity: f64,
+}
+
 /// Runs the per-layer probes by leave-one-training-person-out inside `train` with `candidate`.
 pub fn measure_probes(
     candidate: &Candidate,
@@ -84,11 +91,12 @@ pub fn measure_probes(
 ) -> Result<ProbeResult> {
     let persons = subjects(train);
     let nc = classes.len();
-    let mut accs: Vec<Acc> = Vec::new();
-    let mut decision = [0.0f64; 4];
-    let mut purity = 0.0;
-    let mut folds: f64 = 0.0;
-    for &p in &persons {
+    // The folds run in parallel; each returns its own scores and they are summed in person order (the
+    // same additions in the same order as one fold after the other).
+    let per_fold = try_parallel_map(&persons, &|&p: &u32| -> Result<FoldProbe> {
+        let mut accs: Vec<Acc> = Vec::new();
+        let mut decision = [0.0f64; 4];
+        let mut purity = 0.0;
         let inner_train: Vec<&LabelledSequence> =
             train.iter().copied().filter(|s| s.subject != p).collect();
         let inner_test: Vec<&LabelledSequence> =
@@ -298,6 +306,43 @@ pub fn measure_probes(
         decision[1] += hier_seq[0].metrics().accuracy;
         decision[2] += hier_seq[1].metrics().accuracy;
         decision[3] += hm.accuracy;
+        Ok(FoldProbe {
+            accs,
+            decision,
+            purity,
+        })
+    })?;
+    let mut accs: Vec<Acc> = Vec::new();
+    let mut decision = [0.0f64; 4];
+    let mut purity = 0.0;
+    let mut folds: f64 = 0.0;
+    for fold in per_fold {
+        if accs.is_empty() {
+            accs = fold
+                .accs
+                .iter()
+                .map(|a| Acc {
+                    name: a.name.clone(),
+                    dim: a.dim,
+                    ..Acc::default()
+                })
+                .collect();
+        }
+        for (a, f) in accs.iter_mut().zip(&fold.accs) {
+            a.knn_f += f.knn_f;
+            a.knn_seq += f.knn_seq;
+            a.nodes += f.nodes;
+            if let Some(v) = f.node_f {
+                *a.node_f.get_or_insert(0.0) += v;
+            }
+            if let Some(v) = f.node_seq {
+                *a.node_seq.get_or_insert(0.0) += v;
+            }
+        }
+        for (d, v) in decision.iter_mut().zip(fold.decision) {
+            *d += v;
+        }
+        purity += fold.purity;
         folds += 1.0;
     }
     Ok(ProbeResult {
