@@ -451,8 +451,10 @@ fn report_written(dir: &Path, before: &protocols::FileStamps) {
 
 /// Trained hierarchies `run` and `run-all` keep for trainings that recur across a protocol's steps and
 /// across protocols (`hierarchy::memo`; results are the same without it, only slower). A CAD-60 or
-/// UI-PRMD model of architecture A takes 10-20 MB.
-const MEMO_MODELS: usize = 48;
+/// UI-PRMD model of architecture A holds about 28 MB (the STS's 2,000 x 702 weights, twice: node-major
+/// and in scan blocks), so the memo can hold up to about 0.9 GB. `run-all` needs 26 of them kept for
+/// cad60-locations to find the chapter split's selection trainings.
+const MEMO_MODELS: usize = 32;
 
 /// The memo's count so far, for the "done" lines (empty before any hierarchy was trained).
 fn memo_line() -> String {
