@@ -50,117 +50,209 @@ pub enum ConfigError {
     Params(#[from] crate::error::ParamError),
 }
 
-/// The flat config: the one description of a network's parameters. It is what a TOML or JSON config
-/// names, what an architecture file's layer table holds beside its layer keys, what `bench-eval train`
-/// takes as flags (the same names in kebab case, `--activity-threshold`; with som-core's `clap`
-/// feature this struct is the flag set) and what the Python estimators take as keyword arguments.
-/// Field names are the parameter names of [`GwrParams`], [`GammaGwrParams`] and [`GngParams`]. Fields
-/// that are not set (or do not apply to the network) are left out when it is written.
+/// Declares [`NetworkConfig`] and everything derived from its field list, from one table. Each entry
+/// is a parameter's doc line (also its `--help`), optional extra clap arguments (`#[arg(...)]`), its
+/// name and type, the networks it applies to and how it maps to the parameter structs:
 ///
-/// Adding a network parameter: its field in the network's parameter struct (with default, setter and
-/// check), its field here (with the doc line, which is also the flag's help) and its two lines in
-/// [`NetworkConfig::from_params`] / [`NetworkConfig::to_params`]; every file format and the command line
-/// follow.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-#[cfg_attr(feature = "clap", derive(clap::Args))]
-pub struct NetworkConfig {
-    /// Which network: gwr, gamma-gwr or gng (GWR when not given in a file; the command line asks for it).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "clap", arg(long))]
-    pub network: Option<NetworkKind>,
-    /// The node cap (required): the network grows up to it.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "clap", arg(long))]
-    pub max_nodes: Option<usize>,
-    /// a_T, the activity threshold below which a node is inserted (GWR, Gamma-GWR; default 0.85).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "clap", arg(long))]
-    pub activity_threshold: Option<f64>,
-    /// h_T, the habituation threshold: a BMU fresher than this is trained instead of split (GWR, Gamma-GWR; default 0.1).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "clap", arg(long))]
-    pub firing_threshold: Option<f64>,
-    /// eps_b, the BMU's learning rate (default 0.1 GWR, 0.2 GNG).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "clap", arg(long))]
-    pub bmu_learning_rate: Option<f64>,
-    /// eps_n, the neighbours' learning rate (default 0.01 GWR, 0.006 GNG).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "clap", arg(long))]
-    pub neighbor_learning_rate: Option<f64>,
-    /// tau_b of the discrete habituation rule (GWR, Gamma-GWR; default 0.3).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "clap", arg(long))]
-    pub bmu_habituation_rate: Option<f64>,
-    /// tau_n of the discrete habituation rule (GWR, Gamma-GWR; default 0.1).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "clap", arg(long))]
-    pub neighbor_habituation_rate: Option<f64>,
-    /// kappa of the habituation rule (GWR, Gamma-GWR; default 1.05).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "clap", arg(long))]
-    pub kappa: Option<f64>,
-    /// The habituation rule: discrete (the chapter's Eq. 2, default) or closed-form (Marsland 2002) (GWR, Gamma-GWR).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "clap", arg(long))]
-    pub habituation: Option<HabituationForm>,
-    /// tau_b of the closed-form habituation (only with habituation = closed-form; default 3.33).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "clap", arg(long))]
-    pub bmu_tau: Option<f64>,
-    /// tau_n of the closed-form habituation (only with habituation = closed-form; default 14.3).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "clap", arg(long))]
-    pub neighbor_tau: Option<f64>,
-    /// The age at which an edge is removed (default 50 GWR, 88 GNG).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "clap", arg(long))]
-    pub max_edge_age: Option<u32>,
-    /// How the two initial nodes are placed: random-samples (default), first or bounding-box.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "clap", arg(long))]
-    pub init: Option<Init>,
-    /// Which edges age at each step: bmu (default) or global (GWR, Gamma-GWR).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "clap", arg(long))]
-    pub edge_aging: Option<EdgeAging>,
-    /// When old edges and isolated nodes are removed: every-step (default) or per-epoch (GWR, Gamma-GWR).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "clap", arg(long))]
-    pub pruning: Option<Pruning>,
-    /// a_dec of the label histograms' decay (0 = off, the default).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "clap", arg(long))]
-    pub label_decay: Option<f64>,
-    /// K, the number of context descriptors (Gamma-GWR; default 1).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "clap", arg(long))]
-    pub context_depth: Option<usize>,
-    /// beta of the context recursion (Gamma-GWR; default 0.7).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "clap", arg(long))]
-    pub beta: Option<f64>,
-    /// alpha_0..alpha_K, the weights of the distance's terms; on the command line comma-separated (Gamma-GWR; default: the chapter's decreasing weights).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "clap", arg(long, value_delimiter = ','))]
-    pub context_weights: Option<Vec<f64>>,
-    /// The context recursion: gamma-memory (default) or chapter-literal (Gamma-GWR).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "clap", arg(long))]
-    pub context_rule: Option<ContextRule>,
-    /// lambda, the steps between insertions (GNG; default 100).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "clap", arg(long))]
-    pub insertion_interval: Option<usize>,
-    /// alpha, the error reduction at an insertion (GNG; default 0.5).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "clap", arg(long))]
-    pub error_reduction: Option<f64>,
-    /// d, the global error decay per step (GNG; default 0.995).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    #[cfg_attr(feature = "clap", arg(long))]
-    pub error_decay: Option<f64>,
+/// - `[gwr]`: GWR and Gamma-GWR, the field of that name in [`GwrParams`] (Gamma-GWR's `gwr` part);
+///   `[gamma]`: Gamma-GWR only, in [`GammaGwrParams`]; `[gng]`: GNG, in [`GngParams`];
+/// - `field`: the struct field of the same name and type; `optional`: the same where the struct's field
+///   is itself an `Option`; `by_hand`: mapped in [`NetworkConfig::from_params`] /
+///   [`NetworkConfig::to_params`] themselves (`network`, and the habituation rule with its constants).
+///
+/// It writes the struct (serde and clap attributes), [`NetworkConfig::field_names`],
+/// [`NetworkConfig::field_names_for`], [`NetworkConfig::overlay`], the field-by-field halves of the
+/// conversion and the "does not apply" check.
+macro_rules! network_config {
+    // One field's conversion, from the parameter struct of `$want` (`@from`) or into it (`@to`).
+    (@from field [$($t:ident)*] $want:ident $c:ident $p:ident $f:ident) => {
+        network_config!(@if $want [$($t)*] { $c.$f = Some($p.$f.clone()); });
+    };
+    (@from optional [$($t:ident)*] $want:ident $c:ident $p:ident $f:ident) => {
+        network_config!(@if $want [$($t)*] { $c.$f = $p.$f.clone(); });
+    };
+    (@to field [$($t:ident)*] $want:ident $c:ident $p:ident $f:ident) => {
+        network_config!(@if $want [$($t)*] { if let Some(v) = &$c.$f { $p.$f = v.clone(); } });
+    };
+    (@to optional [$($t:ident)*] $want:ident $c:ident $p:ident $f:ident) => {
+        network_config!(@if $want [$($t)*] { if let Some(v) = &$c.$f { $p.$f = Some(v.clone()); } });
+    };
+    (@$dir:ident by_hand [$($t:ident)*] $want:ident $c:ident $p:ident $f:ident) => {};
+    // The code when `$want` is among the tags.
+    (@if gwr [gwr $($r:ident)*] { $($code:tt)* }) => { $($code)* };
+    (@if gamma [gamma $($r:ident)*] { $($code:tt)* }) => { $($code)* };
+    (@if gng [gng $($r:ident)*] { $($code:tt)* }) => { $($code)* };
+    (@if $want:ident [$o:ident $($r:ident)*] { $($code:tt)* }) => {
+        network_config!(@if $want [$($r)*] { $($code)* });
+    };
+    (@if $want:ident [] { $($code:tt)* }) => {};
+    (
+        $(#[$outer:meta])*
+        pub struct NetworkConfig {
+            $(
+                $(#[doc = $doc:literal])+
+                $(#[arg($($arg:tt)*)])?
+                $f:ident: $ty:ty => [$($t:ident),+] $map:ident;
+            )+
+        }
+    ) => {
+        $(#[$outer])*
+        #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+        #[serde(deny_unknown_fields)]
+        #[cfg_attr(feature = "clap", derive(clap::Args))]
+        pub struct NetworkConfig {
+            $(
+                $(#[doc = $doc])+
+                #[serde(skip_serializing_if = "Option::is_none")]
+                #[cfg_attr(feature = "clap", arg(long $(, $($arg)*)?))]
+                pub $f: Option<$ty>,
+            )+
+        }
+
+        impl NetworkConfig {
+            /// The field names, as written in files, in the struct's order.
+            pub fn field_names() -> &'static [&'static str] {
+                &[$(stringify!($f)),+]
+            }
+
+            /// The fields that apply to `kind`, in the struct's order (`network` and `max_nodes` among
+            /// them).
+            pub fn field_names_for(kind: NetworkKind) -> Vec<&'static str> {
+                let tags: &[&[Tag]] = &[$(&[$(Tag::$t),+]),+];
+                Self::field_names()
+                    .iter()
+                    .zip(tags)
+                    .filter(|(_, t)| t.iter().any(|t| t.applies_to(kind)))
+                    .map(|(n, _)| *n)
+                    .collect()
+            }
+
+            /// Fields set in `other` replace those here (command-line flags over a config file).
+            pub fn overlay(&mut self, other: &NetworkConfig) {
+                $( if other.$f.is_some() { self.$f = other.$f.clone(); } )+
+            }
+
+            /// The first field that is set but does not apply to `kind`.
+            fn stray_field(&self, kind: NetworkKind) -> Option<&'static str> {
+                $(
+                    if self.$f.is_some() && ![$(Tag::$t),+].iter().any(|t| t.applies_to(kind)) {
+                        return Some(stringify!($f));
+                    }
+                )+
+                None
+            }
+
+            /// The fields mapped one to one, from the parameter struct of the tag `$want`.
+            fn set_from_gwr(&mut self, p: &GwrParams) {
+                $( network_config!(@from $map [$($t)+] gwr self p $f); )+
+            }
+            fn set_from_gamma(&mut self, p: &GammaGwrParams) {
+                $( network_config!(@from $map [$($t)+] gamma self p $f); )+
+            }
+            fn set_from_gng(&mut self, p: &GngParams) {
+                $( network_config!(@from $map [$($t)+] gng self p $f); )+
+            }
+            /// The fields mapped one to one, into the parameter struct of each tag.
+            fn apply_to_gwr(&self, p: &mut GwrParams) {
+                $( network_config!(@to $map [$($t)+] gwr self p $f); )+
+            }
+            fn apply_to_gamma(&self, p: &mut GammaGwrParams) {
+                $( network_config!(@to $map [$($t)+] gamma self p $f); )+
+            }
+            fn apply_to_gng(&self, p: &mut GngParams) {
+                $( network_config!(@to $map [$($t)+] gng self p $f); )+
+            }
+        }
+    };
+}
+
+/// The networks a [`NetworkConfig`] field applies to (the tags of `network_config!`'s table).
+#[allow(non_camel_case_types)]
+#[derive(Clone, Copy)]
+enum Tag {
+    /// GWR and Gamma-GWR (the field is [`GwrParams`]').
+    gwr,
+    /// Gamma-GWR only.
+    gamma,
+    /// GNG.
+    gng,
+}
+
+impl Tag {
+    fn applies_to(self, kind: NetworkKind) -> bool {
+        matches!(
+            (self, kind),
+            (Tag::gwr, NetworkKind::Gwr | NetworkKind::GammaGwr)
+                | (Tag::gamma, NetworkKind::GammaGwr)
+                | (Tag::gng, NetworkKind::Gng)
+        )
+    }
+}
+
+network_config! {
+    /// The flat config: the one description of a network's parameters. It is what a TOML or JSON
+    /// config names, what an architecture file's layer table holds beside its layer keys, what
+    /// `bench-eval train` takes as flags (the same names in kebab case, `--activity-threshold`; with
+    /// som-core's `clap` feature this struct is the flag set) and what the Python estimators take as
+    /// keyword arguments. Field names are the parameter names of [`GwrParams`], [`GammaGwrParams`] and
+    /// [`GngParams`]. Fields that are not set (or do not apply to the network) are left out when it is
+    /// written.
+    ///
+    /// Adding a network parameter: its field in the network's parameter struct (with default, setter
+    /// and check) and one entry in this table (its doc line, which is also the flag's help, and the
+    /// networks it applies to); every file format, the command line, the conversion both ways and the
+    /// errors follow (docs/ARCHITECTURE.md lists the places).
+    pub struct NetworkConfig {
+        /// Which network: gwr, gamma-gwr or gng (GWR when not given in a file; the command line asks for it).
+        network: NetworkKind => [gwr, gamma, gng] by_hand;
+        /// The node cap (required): the network grows up to it.
+        max_nodes: usize => [gwr, gng] field;
+        /// a_T, the activity threshold below which a node is inserted (GWR, Gamma-GWR; default 0.85).
+        activity_threshold: f64 => [gwr] field;
+        /// h_T, the habituation threshold: a BMU fresher than this is trained instead of split (GWR, Gamma-GWR; default 0.1).
+        firing_threshold: f64 => [gwr] field;
+        /// eps_b, the BMU's learning rate (default 0.1 GWR, 0.2 GNG).
+        bmu_learning_rate: f64 => [gwr, gng] field;
+        /// eps_n, the neighbours' learning rate (default 0.01 GWR, 0.006 GNG).
+        neighbor_learning_rate: f64 => [gwr, gng] field;
+        /// tau_b of the discrete habituation rule (GWR, Gamma-GWR; default 0.3).
+        bmu_habituation_rate: f64 => [gwr] field;
+        /// tau_n of the discrete habituation rule (GWR, Gamma-GWR; default 0.1).
+        neighbor_habituation_rate: f64 => [gwr] field;
+        /// kappa of the habituation rule (GWR, Gamma-GWR; default 1.05).
+        kappa: f64 => [gwr] field;
+        /// The habituation rule: discrete (the chapter's Eq. 2, default) or closed-form (Marsland 2002) (GWR, Gamma-GWR).
+        habituation: HabituationForm => [gwr] by_hand;
+        /// tau_b of the closed-form habituation (only with habituation = closed-form; default 3.33).
+        bmu_tau: f64 => [gwr] by_hand;
+        /// tau_n of the closed-form habituation (only with habituation = closed-form; default 14.3).
+        neighbor_tau: f64 => [gwr] by_hand;
+        /// The age at which an edge is removed (default 50 GWR, 88 GNG).
+        max_edge_age: u32 => [gwr, gng] field;
+        /// How the two initial nodes are placed: random-samples (default), first or bounding-box.
+        init: Init => [gwr, gng] field;
+        /// Which edges age at each step: bmu (default) or global (GWR, Gamma-GWR).
+        edge_aging: EdgeAging => [gwr] field;
+        /// When old edges and isolated nodes are removed: every-step (default) or per-epoch (GWR, Gamma-GWR).
+        pruning: Pruning => [gwr] field;
+        /// a_dec of the label histograms' decay (0 = off, the default).
+        label_decay: f64 => [gwr, gng] field;
+        /// K, the number of context descriptors (Gamma-GWR; default 1).
+        context_depth: usize => [gamma] field;
+        /// beta of the context recursion (Gamma-GWR; default 0.7).
+        beta: f64 => [gamma] field;
+        /// alpha_0..alpha_K, the weights of the distance's terms; on the command line comma-separated (Gamma-GWR; default: the chapter's decreasing weights).
+        #[arg(value_delimiter = ',')]
+        context_weights: Vec<f64> => [gamma] optional;
+        /// The context recursion: gamma-memory (default) or chapter-literal (Gamma-GWR).
+        context_rule: ContextRule => [gamma] field;
+        /// lambda, the steps between insertions (GNG; default 100).
+        insertion_interval: usize => [gng] field;
+        /// alpha, the error reduction at an insertion (GNG; default 0.5).
+        error_reduction: f64 => [gng] field;
+        /// d, the global error decay per step (GNG; default 0.995).
+        error_decay: f64 => [gng] field;
+    }
 }
 
 /// The habituation rule's name in a config (its constants are fields of their own).
@@ -174,172 +266,51 @@ pub enum HabituationForm {
     ClosedForm,
 }
 
-macro_rules! overlay {
-    ($self:ident, $other:ident, $($f:ident),*) => {
-        $( if $other.$f.is_some() { $self.$f = $other.$f.clone(); } )*
-    };
-}
-
 impl NetworkConfig {
-    /// The field names, as written in files (read from the serde derive, so it cannot drift).
-    pub fn field_names() -> &'static [&'static str] {
-        use serde::de::{self, Visitor};
-        /// A deserializer that only records the field list serde asks a struct for.
-        struct Probe(Option<&'static [&'static str]>);
-        impl<'de> de::Deserializer<'de> for &mut Probe {
-            type Error = de::value::Error;
-            fn deserialize_any<V: Visitor<'de>>(self, _: V) -> Result<V::Value, Self::Error> {
-                Err(de::Error::custom("not a struct"))
-            }
-            fn deserialize_struct<V: Visitor<'de>>(
-                self,
-                _name: &'static str,
-                fields: &'static [&'static str],
-                _visitor: V,
-            ) -> Result<V::Value, Self::Error> {
-                self.0 = Some(fields);
-                Err(de::Error::custom("probe"))
-            }
-            serde::forward_to_deserialize_any! {
-                bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string bytes byte_buf
-                option unit unit_struct newtype_struct seq tuple tuple_struct map enum identifier
-                ignored_any
-            }
-        }
-        let mut probe = Probe(None);
-        let _ = NetworkConfig::deserialize(&mut probe);
-        probe.0.unwrap_or(&[])
-    }
-
-    /// Fields set in `other` replace those here (command-line flags over a config file).
-    pub fn overlay(&mut self, other: &NetworkConfig) {
-        overlay!(
-            self,
-            other,
-            network,
-            max_nodes,
-            activity_threshold,
-            firing_threshold,
-            bmu_learning_rate,
-            neighbor_learning_rate,
-            bmu_habituation_rate,
-            neighbor_habituation_rate,
-            kappa,
-            habituation,
-            bmu_tau,
-            neighbor_tau,
-            max_edge_age,
-            init,
-            edge_aging,
-            pruning,
-            label_decay,
-            context_depth,
-            beta,
-            context_weights,
-            context_rule,
-            insertion_interval,
-            error_reduction,
-            error_decay
-        );
-    }
-
-    /// The config of existing parameters (every field set).
+    /// The config of existing parameters (every field that applies set).
     pub fn from_params(params: &NetworkParams) -> Self {
-        let gwr_part = |p: &GwrParams| NetworkConfig {
-            max_nodes: Some(p.max_nodes),
-            activity_threshold: Some(p.activity_threshold),
-            firing_threshold: Some(p.firing_threshold),
-            bmu_learning_rate: Some(p.bmu_learning_rate),
-            neighbor_learning_rate: Some(p.neighbor_learning_rate),
-            bmu_habituation_rate: Some(p.bmu_habituation_rate),
-            neighbor_habituation_rate: Some(p.neighbor_habituation_rate),
-            kappa: Some(p.kappa),
-            habituation: Some(match p.habituation {
+        let mut c = NetworkConfig::default();
+        let gwr_part = |c: &mut NetworkConfig, p: &GwrParams| {
+            c.set_from_gwr(p);
+            c.habituation = Some(match p.habituation {
                 Habituation::Discrete => HabituationForm::Discrete,
                 Habituation::ClosedForm { .. } => HabituationForm::ClosedForm,
-            }),
-            bmu_tau: match p.habituation {
-                Habituation::ClosedForm { bmu_tau, .. } => Some(bmu_tau),
-                Habituation::Discrete => None,
-            },
-            neighbor_tau: match p.habituation {
-                Habituation::ClosedForm { neighbor_tau, .. } => Some(neighbor_tau),
-                Habituation::Discrete => None,
-            },
-            max_edge_age: Some(p.max_edge_age),
-            init: Some(p.init),
-            edge_aging: Some(p.edge_aging),
-            pruning: Some(p.pruning),
-            label_decay: Some(p.label_decay),
-            ..Default::default()
+            });
+            if let Habituation::ClosedForm {
+                bmu_tau,
+                neighbor_tau,
+            } = p.habituation
+            {
+                c.bmu_tau = Some(bmu_tau);
+                c.neighbor_tau = Some(neighbor_tau);
+            }
         };
+        c.network = Some(params.kind());
         match params {
-            NetworkParams::Gwr(p) => NetworkConfig {
-                network: Some(NetworkKind::Gwr),
-                ..gwr_part(p)
-            },
-            NetworkParams::GammaGwr(p) => NetworkConfig {
-                network: Some(NetworkKind::GammaGwr),
-                context_depth: Some(p.context_depth),
-                beta: Some(p.beta),
-                context_weights: p.context_weights.clone(),
-                context_rule: Some(p.context_rule),
-                ..gwr_part(&p.gwr)
-            },
-            NetworkParams::Gng(p) => NetworkConfig {
-                network: Some(NetworkKind::Gng),
-                max_nodes: Some(p.max_nodes),
-                bmu_learning_rate: Some(p.bmu_learning_rate),
-                neighbor_learning_rate: Some(p.neighbor_learning_rate),
-                max_edge_age: Some(p.max_edge_age),
-                init: Some(p.init),
-                label_decay: Some(p.label_decay),
-                insertion_interval: Some(p.insertion_interval),
-                error_reduction: Some(p.error_reduction),
-                error_decay: Some(p.error_decay),
-                ..Default::default()
-            },
+            NetworkParams::Gwr(p) => gwr_part(&mut c, p),
+            NetworkParams::GammaGwr(p) => {
+                gwr_part(&mut c, &p.gwr);
+                c.set_from_gamma(p);
+            }
+            NetworkParams::Gng(p) => c.set_from_gng(p),
         }
+        c
     }
 
     /// Checked parameters for the named network (GWR when none is named).
     pub fn to_params(&self) -> Result<NetworkParams, ConfigError> {
         let kind = self.network.unwrap_or(NetworkKind::Gwr);
         let max_nodes = self.max_nodes.ok_or(ConfigError::MissingMaxNodes)?;
-        let name = kind.name();
-        let reject = |field: &'static str, set: bool| -> Result<(), ConfigError> {
-            if set {
-                Err(ConfigError::NotApplicable {
-                    field,
-                    network: name,
-                })
-            } else {
-                Ok(())
-            }
-        };
+        if let Some(field) = self.stray_field(kind) {
+            return Err(ConfigError::NotApplicable {
+                field,
+                network: kind.name(),
+            });
+        }
         let params = match kind {
             NetworkKind::Gwr | NetworkKind::GammaGwr => {
-                reject("insertion_interval", self.insertion_interval.is_some())?;
-                reject("error_reduction", self.error_reduction.is_some())?;
-                reject("error_decay", self.error_decay.is_some())?;
                 let mut g = GwrParams::new(max_nodes);
-                macro_rules! set {
-                    ($($f:ident),*) => { $( if let Some(v) = self.$f.clone() { g.$f = v; } )* };
-                }
-                set!(
-                    activity_threshold,
-                    firing_threshold,
-                    bmu_learning_rate,
-                    neighbor_learning_rate,
-                    bmu_habituation_rate,
-                    neighbor_habituation_rate,
-                    kappa,
-                    max_edge_age,
-                    init,
-                    edge_aging,
-                    pruning,
-                    label_decay
-                );
+                self.apply_to_gwr(&mut g);
                 let closed = self.habituation == Some(HabituationForm::ClosedForm);
                 for (field, set) in [
                     ("bmu_tau", self.bmu_tau.is_some()),
@@ -358,59 +329,16 @@ impl NetworkConfig {
                     };
                 }
                 if kind == NetworkKind::Gwr {
-                    reject("context_depth", self.context_depth.is_some())?;
-                    reject("beta", self.beta.is_some())?;
-                    reject("context_weights", self.context_weights.is_some())?;
-                    reject("context_rule", self.context_rule.is_some())?;
                     NetworkParams::Gwr(g)
                 } else {
-                    let mut p = GammaGwrParams::from_gwr(g, self.context_depth.unwrap_or(1));
-                    if let Some(b) = self.beta {
-                        p.beta = b;
-                    }
-                    p.context_weights = self.context_weights.clone();
-                    if let Some(r) = self.context_rule {
-                        p.context_rule = r;
-                    }
+                    let mut p = GammaGwrParams::from_gwr(g, 1);
+                    self.apply_to_gamma(&mut p);
                     NetworkParams::GammaGwr(p)
                 }
             }
             NetworkKind::Gng => {
-                for (field, set) in [
-                    ("activity_threshold", self.activity_threshold.is_some()),
-                    ("firing_threshold", self.firing_threshold.is_some()),
-                    ("bmu_habituation_rate", self.bmu_habituation_rate.is_some()),
-                    (
-                        "neighbor_habituation_rate",
-                        self.neighbor_habituation_rate.is_some(),
-                    ),
-                    ("kappa", self.kappa.is_some()),
-                    ("habituation", self.habituation.is_some()),
-                    ("bmu_tau", self.bmu_tau.is_some()),
-                    ("neighbor_tau", self.neighbor_tau.is_some()),
-                    ("edge_aging", self.edge_aging.is_some()),
-                    ("pruning", self.pruning.is_some()),
-                    ("context_depth", self.context_depth.is_some()),
-                    ("beta", self.beta.is_some()),
-                    ("context_weights", self.context_weights.is_some()),
-                    ("context_rule", self.context_rule.is_some()),
-                ] {
-                    reject(field, set)?;
-                }
                 let mut g = GngParams::new(max_nodes);
-                macro_rules! set {
-                    ($($f:ident),*) => { $( if let Some(v) = self.$f.clone() { g.$f = v; } )* };
-                }
-                set!(
-                    bmu_learning_rate,
-                    neighbor_learning_rate,
-                    max_edge_age,
-                    init,
-                    label_decay,
-                    insertion_interval,
-                    error_reduction,
-                    error_decay
-                );
+                self.apply_to_gng(&mut g);
                 NetworkParams::Gng(g)
             }
         };
@@ -486,6 +414,139 @@ mod tests {
         for n in names {
             assert!(written.iter().any(|k| k == n), "{n} is never written");
         }
+    }
+
+    /// Parameters of every network with every field away from its default.
+    fn far_from_defaults() -> [NetworkParams; 3] {
+        let gwr = GwrParams::new(77)
+            .activity_threshold(0.61)
+            .firing_threshold(0.21)
+            .bmu_learning_rate(0.31)
+            .neighbor_learning_rate(0.041)
+            .bmu_habituation_rate(0.51)
+            .neighbor_habituation_rate(0.061)
+            .kappa(1.2)
+            .habituation(Habituation::ClosedForm {
+                bmu_tau: 2.5,
+                neighbor_tau: 11.0,
+            })
+            .max_edge_age(33)
+            .init(Init::BoundingBox)
+            .edge_aging(EdgeAging::Global)
+            .pruning(Pruning::PerEpoch)
+            .label_decay(0.02);
+        let gamma = GammaGwrParams::from_gwr(gwr.clone(), 2)
+            .beta(0.45)
+            .context_weights(vec![0.5, 0.3, 0.2])
+            .context_rule(ContextRule::ChapterLiteral);
+        let mut gng = GngParams::new(44);
+        gng.bmu_learning_rate = 0.15;
+        gng.neighbor_learning_rate = 0.004;
+        gng.max_edge_age = 70;
+        gng.init = Init::First;
+        gng.label_decay = 0.03;
+        gng.insertion_interval = 25;
+        gng.error_reduction = 0.4;
+        gng.error_decay = 0.99;
+        [
+            NetworkParams::Gwr(gwr),
+            NetworkParams::GammaGwr(gamma),
+            NetworkParams::Gng(gng),
+        ]
+    }
+
+    #[test]
+    fn the_table_converts_every_field_both_ways() {
+        for p in far_from_defaults() {
+            let kind = p.kind();
+            let cfg = NetworkConfig::from_params(&p);
+            assert_eq!(cfg.to_params().unwrap(), p, "{kind:?}");
+            // Every field that applies is written, and no other.
+            let json = serde_json::to_value(&cfg).unwrap();
+            let written: Vec<&str> = json
+                .as_object()
+                .unwrap()
+                .keys()
+                .map(|k| k.as_str())
+                .collect();
+            let mut expected = NetworkConfig::field_names_for(kind);
+            expected.sort_unstable();
+            let mut written = written;
+            written.sort_unstable();
+            assert_eq!(written, expected, "{kind:?}");
+            // Each field on its own reaches the parameters (a field the conversion dropped would leave
+            // the default).
+            let defaults = NetworkConfig::from_params(
+                &NetworkConfig {
+                    network: Some(kind),
+                    max_nodes: Some(77),
+                    ..Default::default()
+                }
+                .to_params()
+                .unwrap(),
+            );
+            for name in NetworkConfig::field_names_for(kind) {
+                if ["network", "max_nodes", "neighbor_tau", "bmu_tau"].contains(&name) {
+                    continue;
+                }
+                let mut one = serde_json::json!({"network": kind.name(), "max_nodes": 77});
+                one[name] = json[name].clone();
+                if name == "context_weights" {
+                    // Three weights need K = 2.
+                    one["context_depth"] = json["context_depth"].clone();
+                }
+                let got: NetworkConfig = serde_json::from_value(one).unwrap();
+                let got = NetworkConfig::from_params(&got.to_params().unwrap());
+                assert_ne!(
+                    serde_json::to_value(&got).unwrap()[name],
+                    serde_json::to_value(&defaults).unwrap()[name],
+                    "{kind:?}: {name} is not converted"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_field_of_another_network_is_refused_by_name() {
+        let mut values = serde_json::Map::new();
+        for p in far_from_defaults() {
+            let json = serde_json::to_value(NetworkConfig::from_params(&p)).unwrap();
+            values.extend(json.as_object().unwrap().clone());
+        }
+        assert_eq!(values.len(), NetworkConfig::field_names().len());
+        for kind in [NetworkKind::Gwr, NetworkKind::GammaGwr, NetworkKind::Gng] {
+            let applies = NetworkConfig::field_names_for(kind);
+            for name in NetworkConfig::field_names() {
+                if applies.contains(name) {
+                    continue;
+                }
+                let mut one = serde_json::json!({"network": kind.name(), "max_nodes": 10});
+                one[*name] = values[*name].clone();
+                let cfg: NetworkConfig = serde_json::from_value(one).unwrap();
+                assert_eq!(
+                    cfg.to_params().unwrap_err(),
+                    ConfigError::NotApplicable {
+                        field: name,
+                        network: kind.name()
+                    }
+                );
+            }
+        }
+        assert_eq!(
+            NetworkConfig::field_names_for(NetworkKind::Gng),
+            [
+                "network",
+                "max_nodes",
+                "bmu_learning_rate",
+                "neighbor_learning_rate",
+                "max_edge_age",
+                "init",
+                "label_decay",
+                "insertion_interval",
+                "error_reduction",
+                "error_decay"
+            ]
+        );
     }
 
     #[test]

@@ -23,6 +23,7 @@ use crate::{model_error, pending_signal, read_file, rows, value_error, write_fil
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Network>()?;
     m.add_function(wrap_pyfunction!(network_defaults, m)?)?;
+    m.add_function(wrap_pyfunction!(network_fields, m)?)?;
     Ok(())
 }
 
@@ -38,6 +39,17 @@ fn network_defaults(kind: &str) -> PyResult<String> {
     };
     let params = config.to_params().map_err(value_error)?;
     serde_json::to_string(&NetworkConfig::from_params(&params)).map_err(value_error)
+}
+
+/// The parameter names that apply to `kind`, in the order of `som_core::NetworkConfig` (without
+/// `network`): the keyword arguments the estimators pass on.
+#[pyfunction]
+fn network_fields(kind: &str) -> PyResult<Vec<&'static str>> {
+    let kind: NetworkKind = kind.parse().map_err(value_error)?;
+    Ok(NetworkConfig::field_names_for(kind)
+        .into_iter()
+        .filter(|n| *n != "network")
+        .collect())
 }
 
 /// Reads the flat parameter set, an error naming the parameter whose value does not fit it.

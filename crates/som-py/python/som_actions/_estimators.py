@@ -17,43 +17,11 @@ from sklearn.base import BaseEstimator
 
 from . import _core
 
-_NETWORK_PARAMS = {
-    "gwr": (
-        "max_nodes",
-        "activity_threshold",
-        "firing_threshold",
-        "bmu_learning_rate",
-        "neighbor_learning_rate",
-        "bmu_habituation_rate",
-        "neighbor_habituation_rate",
-        "kappa",
-        "habituation",
-        "bmu_tau",
-        "neighbor_tau",
-        "max_edge_age",
-        "init",
-        "edge_aging",
-        "pruning",
-        "label_decay",
-    ),
-    "gng": (
-        "max_nodes",
-        "bmu_learning_rate",
-        "neighbor_learning_rate",
-        "max_edge_age",
-        "init",
-        "label_decay",
-        "insertion_interval",
-        "error_reduction",
-        "error_decay",
-    ),
-}
-_NETWORK_PARAMS["gamma-gwr"] = _NETWORK_PARAMS["gwr"] + (
-    "context_depth",
-    "beta",
-    "context_weights",
-    "context_rule",
-)
+# The parameter names of each network, from the Rust table (``som_core::NetworkConfig``): a parameter
+# added there reaches the JSON the estimators send and the keyword arguments read back from a model file.
+# Each class's ``__init__`` spells them out (for ``help`` and editors); ``test_estimators.py`` holds the
+# signatures to this list and to the Rust defaults.
+_NETWORK_PARAMS = {kind: tuple(_core.network_fields(kind)) for kind in ("gwr", "gamma-gwr", "gng")}
 
 
 def as_samples(X: Any, name: str = "X") -> np.ndarray:
