@@ -48,11 +48,15 @@ pub(crate) fn nearest<'w>(
 /// Nodes a block of [`NodeBlocks`] holds: the blocked scan computes this many distances side by side.
 const LANES: usize = 8;
 
-/// Node weight vectors in blocks of [`LANES`] nodes, value-major inside a block (value `i` of node `j` at
-/// `(j / LANES) * dim * LANES + i * LANES + j % LANES`; the last block padded with zeros), for
-/// [`nearest_blocked`]. Built once for a frozen network and many queries (a batch prediction).
+/// Values between two looks at the partial sums in [`nearest_blocked`].
+const CHECK: usize = 32;
+
+/// Vectors (a frozen network's node weights, or any rows) in blocks of eight, value-major inside a
+/// block (value `i` of vector `j` at `(j / 8) * dim * 8 + i * 8 + j % 8`; the last block padded with
+/// zeros), for [`nearest_blocked`]. Built once for many queries (a batch prediction, a k-NN
+/// classifier's training rows).
 #[derive(Clone)]
-pub(crate) struct NodeBlocks {
+pub struct NodeBlocks {
     dim: usize,
     len: usize,
     values: Vec<f64>,
@@ -68,7 +72,7 @@ impl std::fmt::Debug for NodeBlocks {
 }
 
 impl NodeBlocks {
-    /// The blocks of `nodes` vectors of `dim` values (`weight(node)`).
+    /// The blocks of `nodes` vectors of `dim` values (`weight(node)`, at least `dim` values each).
     pub fn build<'w>(nodes: usize, dim: usize, weight: impl Fn(usize) -> &'w [f64]) -> Self {
         let mut values = vec![0.0; nodes.div_ceil(LANES) * dim * LANES];
         for j in 0..nodes {
@@ -84,22 +88,34 @@ impl NodeBlocks {
         }
     }
 
+    /// Vectors held.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// True when no vector is held.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Values a vector.
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
     /// Values held (the padded blocks).
     pub fn footprint(&self) -> usize {
         self.values.len()
     }
 }
 
-/// [`nearest`] over [`NodeBlocks`]: the same result to the bit. Each lane of the scan does exactly the
-/// scalar arithmetic of [`nearest`] for its node (one accumulator, the values in order, `d = w - x`, no
-/// fused multiply-add), so eight independent sums run side by side instead of one long chain; pulp
-/// compiles the scan for the widest vector unit found at run time.
-pub(crate) fn nearest_blocked(
-    blocks: &NodeBlocks,
-    input: &[f64],
-    k: usize,
-    out: &mut Vec<(usize, f64)>,
-) {
+/// The `k` nearest vectors of `blocks` to `input` (its first `dim` values), nearest first, as (index,
+/// Euclidean distance); ties to the lowest index. `out` is cleared and reused. Each vector's squared
+/// distance is the plain sequential sum (one accumulator, the values in order, no fused multiply-add),
+/// so eight independent sums run side by side instead of one long chain and the result is the plain
+/// node-by-node scan's to the bit (tested); pulp compiles the scan for the widest vector unit found at
+/// run time.
+pub fn nearest_blocked(blocks: &NodeBlocks, input: &[f64], k: usize, out: &mut Vec<(usize, f64)>) {
     struct Scan<'a> {
         blocks: &'a NodeBlocks,
         input: &'a [f64],
@@ -128,7 +144,13 @@ fn scan_blocks(blocks: &NodeBlocks, input: &[f64], k: usize, out: &mut Vec<(usiz
     let k = k.max(1);
     let dim = blocks.dim;
     let input = &input[..dim];
-    for (b, block) in blocks.values.chunks_exact(dim * LANES).enumerate() {
+    'blocks: for (b, block) in blocks.values.chunks_exact(dim * LANES).enumerate() {
+        // The k-th nearest so far: a vector not nearer than it changes nothing.
+        let bound = if out.len() == k {
+            out[k - 1].1
+        } else {
+            f64::INFINITY
+        };
         let mut acc = [0.0f64; LANES];
         for (i, &x) in input.iter().enumerate() {
             let w: &[f64; LANES] = block[i * LANES..(i + 1) * LANES]
@@ -137,6 +159,14 @@ fn scan_blocks(blocks: &NodeBlocks, input: &[f64], k: usize, out: &mut Vec<(usiz
             for l in 0..LANES {
                 let d = w[l] - x;
                 acc[l] += d * d;
+            }
+            // Every CHECK values (while more remain): a sum of squares never decreases, so a block
+            // none of whose partial sums is below the bound is dropped without changing the result.
+            if (i + 1) % CHECK == 0
+                && i + 1 < dim
+                && !acc.iter().fold(false, |any, &a| any | (a < bound))
+            {
+                continue 'blocks;
             }
         }
         for (l, &d2) in acc.iter().enumerate() {
@@ -325,6 +355,43 @@ mod tests {
         nearest(4, row, &[0.0, 0.0], 2, &mut out);
         assert_eq!(out.iter().map(|e| e.0).collect::<Vec<_>>(), vec![0, 1]);
         assert_eq!(out.capacity(), 3);
+    }
+
+    /// Near vectors scattered among far ones (so the bound shrinks late and far blocks are dropped
+    /// part-way), with an exact tie: the blocked scan still gives the plain scan's nodes and bits.
+    #[test]
+    fn the_pruned_scan_gives_the_plain_scans_result() {
+        for dim in [33, 64, 117, 702] {
+            let x: Vec<f64> = (0..dim).map(|i| ((i * 37) % 101) as f64 / 101.0).collect();
+            let mut w = Vec::new();
+            let nodes = 205;
+            for j in 0..nodes {
+                let scale = if j % 13 == 4 {
+                    1.0 / (j as f64 + 1.0)
+                } else {
+                    3.0
+                };
+                w.extend(
+                    x.iter()
+                        .enumerate()
+                        .map(|(i, v)| v + scale * ((((i + 7 * j) * 53) % 97) as f64 / 97.0 - 0.5)),
+                );
+            }
+            let nearest_near = (0..nodes).filter(|j| j % 13 == 4).max().unwrap();
+            let copy = w[nearest_near * dim..(nearest_near + 1) * dim].to_vec();
+            w.extend(copy);
+            let row = |n: usize| &w[dim * n..dim * (n + 1)];
+            let blocks = NodeBlocks::build(nodes + 1, dim, row);
+            for k in [1, 3, 5] {
+                let (mut plain, mut blocked) = (Vec::new(), Vec::new());
+                nearest(nodes + 1, row, &x, k, &mut plain);
+                nearest_blocked(&blocks, &x, k, &mut blocked);
+                let bits = |v: &[(usize, f64)]| {
+                    v.iter().map(|&(n, d)| (n, d.to_bits())).collect::<Vec<_>>()
+                };
+                assert_eq!(bits(&plain), bits(&blocked), "dim {dim}, k {k}");
+            }
+        }
     }
 
     #[test]

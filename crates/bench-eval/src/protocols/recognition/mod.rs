@@ -40,7 +40,7 @@
 //!   inference and label counting use every frame.
 //! - Baselines (issue 10): every recognition results file has, on the same 39 values and the same split,
 //!   a frame 5-NN with a per-sequence majority and a sequence-level logistic regression
-//!   ([`super::recognition_probes`], linfa-nn and linfa-logistic) beside the hierarchy's rows;
+//!   ([`super::recognition_probes`]: `hierarchy::nearest_blocked` and linfa-logistic) beside the hierarchy's rows;
 //!   `cad60-new-person` also writes the per-layer probes (the same k-NN on each layer's representation,
 //!   leave-one-training-person-out; `SOM_RECOG_PROBES` runs them in a validation-only run).
 //! - `cad60-locations` (the CAD-60 literature's protocol: each of the 5 locations its own classification,

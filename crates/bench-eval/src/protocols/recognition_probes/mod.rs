@@ -2,9 +2,10 @@
 //! information (issue 10, sections 2 and 3).
 //!
 //! - **Frame k-NN** ([`frame_knn`]): every frame a sample, standardised on the training frames (mean and
-//!   standard deviation per value), k = 5 nearest training frames by Euclidean distance (linfa-nn's linear
-//!   search), majority of the k labels (ties to the class of the nearest neighbour among the tied); a
-//!   sequence's label is the majority of its frames' labels.
+//!   standard deviation per value), k = 5 nearest training frames by Euclidean distance (the exact scan
+//!   of the top layer's readout, `hierarchy::nearest_blocked`; ties to the earlier training frame),
+//!   majority of the k labels (ties to the class of the nearest neighbour among the tied); a sequence's
+//!   label is the majority of its frames' labels.
 //! - **Sequence-level linear classifier** ([`sequence_linear`]): per recording, for each of the pose's
 //!   values its mean, standard deviation, minimum, maximum and the means of three equal segments
 //!   (7 x 39 = 273 features), standardised on the training recordings; multinomial logistic regression
@@ -23,8 +24,6 @@
 use anyhow::Result;
 use linfa::prelude::*;
 use linfa_logistic::MultiLogisticRegression;
-use linfa_nn::distance::L2Dist;
-use linfa_nn::{LinearSearch, NearestNeighbour};
 use ndarray::Array2;
 use ndarray16 as nd16;
 
@@ -66,18 +65,25 @@ fn standardiser(rows: &Array2<f64>) -> (Vec<f64>, Vec<f64>) {
 }
 
 fn to_nd16(rows: &Array2<f64>, mean: &[f64], inv: &[f64]) -> nd16::Array2<f64> {
-    let d = rows.ncols();
+    nd16::Array2::from_shape_vec((rows.nrows(), rows.ncols()), standardised(rows, mean, inv))
+        .expect("shape")
+}
+
+/// The rows standardised (`(x - mean) * inv`), row-major.
+fn standardised(rows: &Array2<f64>, mean: &[f64], inv: &[f64]) -> Vec<f64> {
     let mut v = Vec::with_capacity(rows.len());
     for r in rows.rows() {
         for (j, &x) in r.iter().enumerate() {
             v.push((x - mean[j]) * inv[j]);
         }
     }
-    nd16::Array2::from_shape_vec((rows.nrows(), d), v).expect("shape")
+    v
 }
 
-/// k-NN labels of `test` rows from `train` rows (standardised on `train`). Deterministic; the thread
-/// count changes only the wall time.
+/// k-NN labels of `test` rows from `train` rows (standardised on `train`): the k nearest training rows
+/// by Euclidean distance (`hierarchy::nearest_blocked`, the exact scan the top layer's readout runs;
+/// ties to the earlier training row), the majority of their labels, ties to the class of the nearest
+/// among the tied. Deterministic; the thread count changes only the wall time.
 pub fn knn_classify(
     train: &Array2<f64>,
     labels: &[u32],
@@ -85,30 +91,40 @@ pub fn knn_classify(
     k: usize,
     classes: usize,
 ) -> Result<Vec<u32>> {
+    let d = train.ncols();
+    anyhow::ensure!(d > 0, "k-NN over rows of no values");
+    anyhow::ensure!(
+        test.ncols() == d,
+        "k-NN: test rows have {} values, training rows {d}",
+        test.ncols()
+    );
+    anyhow::ensure!(
+        labels.len() == train.nrows(),
+        "k-NN: {} labels for {} training rows",
+        labels.len(),
+        train.nrows()
+    );
     let (mean, inv) = standardiser(train);
-    let tr = to_nd16(train, &mean, &inv);
-    let te = to_nd16(test, &mean, &inv);
-    let index = LinearSearch::new()
-        .from_batch(&tr, L2Dist)
-        .map_err(|e| anyhow::anyhow!("k-NN index: {e}"))?;
+    let tr = standardised(train, &mean, &inv);
+    let te = standardised(test, &mean, &inv);
+    let index = hierarchy::NodeBlocks::build(train.nrows(), d, |j| &tr[j * d..(j + 1) * d]);
     let chunk = 256;
-    let starts: Vec<usize> = (0..te.nrows()).step_by(chunk).collect();
+    let starts: Vec<usize> = (0..test.nrows()).step_by(chunk).collect();
     let parts = parallel_map(&starts, &|&s| {
         let mut out = Vec::new();
+        let mut nn = Vec::with_capacity(k);
         let mut votes = vec![0usize; classes];
-        for i in s..(s + chunk).min(te.nrows()) {
-            let nn = index
-                .k_nearest(te.row(i), k)
-                .map_err(|e| anyhow::anyhow!("k-NN query: {e}"))?;
+        for i in s..(s + chunk).min(test.nrows()) {
+            hierarchy::nearest_blocked(&index, &te[i * d..(i + 1) * d], k, &mut nn);
             votes.iter_mut().for_each(|v| *v = 0);
-            for (_, j) in &nn {
-                votes[labels[*j] as usize] += 1;
+            for &(j, _) in &nn {
+                votes[labels[j] as usize] += 1;
             }
             let best = votes.iter().copied().max().unwrap_or(0);
             // Ties: the class of the nearest neighbour among the tied classes.
             let label = nn
                 .iter()
-                .map(|(_, j)| labels[*j])
+                .map(|&(j, _)| labels[j])
                 .find(|&l| votes[l as usize] == best)
                 .unwrap_or(0);
             out.push(label);
@@ -423,6 +439,29 @@ mod tests {
         let test = ndarray::array![[2.4, 2.4]];
         let tr = ndarray::array![[2.0, 2.0], [3.0, 3.0]];
         assert_eq!(knn_classify(&tr, &[1, 0], &test, 2, 2).unwrap(), vec![1]);
+    }
+
+    #[test]
+    fn knn_ties_in_distance_go_to_the_earlier_row_and_bad_shapes_are_errors() {
+        // Rows 1 and 2 are the same point with different labels: k = 1 takes the earlier.
+        let train = ndarray::array![[0.0, 0.0], [1.0, 1.0], [1.0, 1.0], [3.0, 0.0]];
+        let test = ndarray::array![[1.0, 1.0]];
+        assert_eq!(
+            knn_classify(&train, &[0, 1, 0, 1], &test, 1, 2).unwrap(),
+            vec![1]
+        );
+        assert_eq!(
+            knn_classify(&train, &[0, 0, 1, 1], &test, 1, 2).unwrap(),
+            vec![0]
+        );
+        let wide = ndarray::array![[1.0, 1.0, 1.0]];
+        let err = knn_classify(&train, &[0, 1, 0, 1], &wide, 1, 2).unwrap_err();
+        assert!(err.to_string().contains("test rows have 3 values"), "{err}");
+        let err = knn_classify(&train, &[0, 1], &test, 1, 2).unwrap_err();
+        assert!(
+            err.to_string().contains("2 labels for 4 training rows"),
+            "{err}"
+        );
     }
 
     #[test]
