@@ -101,7 +101,35 @@ fn mean(f: &[f64]) -> f64 {
     }
 }
 
-const SCORES: [&str; 6] = ["peak8", "peak24", "mean", "dtw-traj", "dtw-tn", "dtw-pose"];
+const SCORES: [&str; 7] = [
+    "peak8",
+    "peak24",
+    "mean",
+    "dtw-traj",
+    "dtw-tn",
+    "dtw-pose",
+    "dtw-pose+peak24",
+];
+/// The scores `scores` computes; the last of [`SCORES`] is fused from two of them afterwards.
+const COMPUTED: usize = 6;
+
+/// Appends the fused score: the mean of dtw-pose and peak24, each divided by the largest of its
+/// held-out scores (the same held-out repetitions, in the same order), so neither scale dominates.
+fn fuse(o: &mut Out) {
+    let (d, p) = (5, 1);
+    for b in 0..2 {
+        let md = o.h[b][d].iter().copied().fold(0.0, f64::max).max(1e-12);
+        let mp = o.h[b][p].iter().copied().fold(0.0, f64::max).max(1e-12);
+        let held: Vec<f64> = o.h[b][d]
+            .iter()
+            .zip(&o.h[b][p])
+            .map(|(x, y)| 0.5 * (x / md + y / mp))
+            .collect();
+        let own = 0.5 * (o.s[b][d] / md + o.s[b][p] / mp);
+        o.s[b].push(own);
+        o.h[b].push(held);
+    }
+}
 
 /// All scores of one repetition given the model's references (training curves) and frame threshold.
 fn scores(c: &Curves, baseline: bool, refs: &[Ref], frame_t: f64) -> Vec<f64> {
@@ -205,7 +233,7 @@ fn run_fold(params: &AssessParams, train: &[&Repetition], test: &[&Repetition]) 
         .collect();
     let frame_t = [inner_frame_t(&refs, false), inner_frame_t(&refs, true)];
     let thr: [Vec<Vec<f64>>; 2] = [0, 1].map(|b| {
-        (0..SCORES.len())
+        (0..COMPUTED)
             .map(|k| held[b].iter().map(|s| s[k]).collect())
             .collect()
     });
@@ -318,7 +346,8 @@ fn main() {
         hs.into_iter().flat_map(|h| h.join().unwrap()).collect()
     });
     results.sort_by_key(|(i, _)| *i);
-    let outs: Vec<Out> = results.into_iter().flat_map(|(_, o)| o).collect();
+    let mut outs: Vec<Out> = results.into_iter().flat_map(|(_, o)| o).collect();
+    outs.iter_mut().for_each(fuse);
     eprintln!(
         "{} tested in {:.0} s",
         outs.len(),
