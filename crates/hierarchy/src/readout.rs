@@ -48,9 +48,6 @@ pub(crate) fn nearest<'w>(
 /// Nodes a block of [`NodeBlocks`] holds: the blocked scan computes this many distances side by side.
 const LANES: usize = 8;
 
-/// Values between two looks at the partial sums in [`nearest_blocked`].
-const CHECK: usize = 32;
-
 /// Vectors (a frozen network's node weights, or any rows) in blocks of eight, value-major inside a
 /// block (value `i` of vector `j` at `(j / 8) * dim * 8 + i * 8 + j % 8`; the last block padded with
 /// zeros), for [`nearest_blocked`]. Built once for many queries (a batch prediction, a k-NN
@@ -144,13 +141,7 @@ fn scan_blocks(blocks: &NodeBlocks, input: &[f64], k: usize, out: &mut Vec<(usiz
     let k = k.max(1);
     let dim = blocks.dim;
     let input = &input[..dim];
-    'blocks: for (b, block) in blocks.values.chunks_exact(dim * LANES).enumerate() {
-        // The k-th nearest so far: a vector not nearer than it changes nothing.
-        let bound = if out.len() == k {
-            out[k - 1].1
-        } else {
-            f64::INFINITY
-        };
+    for (b, block) in blocks.values.chunks_exact(dim * LANES).enumerate() {
         let mut acc = [0.0f64; LANES];
         for (i, &x) in input.iter().enumerate() {
             let w: &[f64; LANES] = block[i * LANES..(i + 1) * LANES]
@@ -159,14 +150,6 @@ fn scan_blocks(blocks: &NodeBlocks, input: &[f64], k: usize, out: &mut Vec<(usiz
             for l in 0..LANES {
                 let d = w[l] - x;
                 acc[l] += d * d;
-            }
-            // Every CHECK values (while more remain): a sum of squares never decreases, so a block
-            // none of whose partial sums is below the bound is dropped without changing the result.
-            if (i + 1) % CHECK == 0
-                && i + 1 < dim
-                && !acc.iter().fold(false, |any, &a| any | (a < bound))
-            {
-                continue 'blocks;
             }
         }
         for (l, &d2) in acc.iter().enumerate() {
@@ -357,10 +340,10 @@ mod tests {
         assert_eq!(out.capacity(), 3);
     }
 
-    /// Near vectors scattered among far ones (so the bound shrinks late and far blocks are dropped
-    /// part-way), with an exact tie: the blocked scan still gives the plain scan's nodes and bits.
+    /// Near vectors scattered among far ones (the k nearest change late in the scan), with an exact
+    /// tie: the blocked scan gives the plain scan's nodes and bits.
     #[test]
-    fn the_pruned_scan_gives_the_plain_scans_result() {
+    fn the_blocked_scan_follows_late_changes_and_ties() {
         for dim in [33, 64, 117, 702] {
             let x: Vec<f64> = (0..dim).map(|i| ((i * 37) % 101) as f64 / 101.0).collect();
             let mut w = Vec::new();

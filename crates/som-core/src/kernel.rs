@@ -161,60 +161,6 @@ fn block_squared(level: &[f64], x: &[f64]) -> [f64; LANES] {
     out
 }
 
-/// Chunks of eight values between two looks at the partial sums in [`block_squared_bounded`].
-const CHECK_CHUNKS: usize = 4;
-
-/// [`block_squared`], or None once no lane can end below `limit`: after every [`CHECK_CHUNKS`] chunks
-/// (while more remain) the accumulators are combined as the final sum combines them, and when no lane's
-/// partial sum is below `limit` the block is dropped. Every accumulator only grows (it adds squares),
-/// and floating-point addition is monotone, so a lane's final sum is at least its partial sum: a None
-/// means no lane would have been below `limit`. A Some is bit-identical to [`block_squared`] (the look
-/// reads the accumulators and changes nothing).
-#[inline(always)]
-fn block_squared_bounded(level: &[f64], x: &[f64], limit: f64) -> Option<[f64; LANES]> {
-    const Z: [f64; LANES] = [0.0; LANES];
-    let chunks = x.len() / 8;
-    let full = chunks * 8;
-    let (mut a0, mut a1, mut a2, mut a3, mut a4, mut a5, mut a6, mut a7) = (Z, Z, Z, Z, Z, Z, Z, Z);
-    for (c, (xc, wc)) in x[..full]
-        .chunks_exact(8)
-        .zip(level[..full * LANES].chunks_exact(8 * LANES))
-        .enumerate()
-    {
-        let xc: &[f64; 8] = xc.try_into().expect("chunks of 8");
-        let wc: &[f64; 8 * LANES] = wc.try_into().expect("chunks of 8 * LANES");
-        accumulate(&mut a0, xc[0], &wc[0..LANES]);
-        accumulate(&mut a1, xc[1], &wc[LANES..2 * LANES]);
-        accumulate(&mut a2, xc[2], &wc[2 * LANES..3 * LANES]);
-        accumulate(&mut a3, xc[3], &wc[3 * LANES..4 * LANES]);
-        accumulate(&mut a4, xc[4], &wc[4 * LANES..5 * LANES]);
-        accumulate(&mut a5, xc[5], &wc[5 * LANES..6 * LANES]);
-        accumulate(&mut a6, xc[6], &wc[6 * LANES..7 * LANES]);
-        accumulate(&mut a7, xc[7], &wc[7 * LANES..8 * LANES]);
-        if (c + 1) % CHECK_CHUNKS == 0 && c + 1 < chunks {
-            let mut partial = Z;
-            for (l, p) in partial.iter_mut().enumerate() {
-                *p = ((a0[l] + a4[l]) + (a1[l] + a5[l])) + ((a2[l] + a6[l]) + (a3[l] + a7[l]));
-            }
-            if !any_below(&partial, limit) {
-                return None;
-            }
-        }
-    }
-    let mut tail = Z;
-    for (&q, w) in x[full..]
-        .iter()
-        .zip(level[full * LANES..].chunks_exact(LANES))
-    {
-        accumulate(&mut tail, q, w);
-    }
-    let mut out = Z;
-    for (l, o) in out.iter_mut().enumerate() {
-        *o = ((a0[l] + a4[l]) + (a1[l] + a5[l])) + ((a2[l] + a6[l]) + (a3[l] + a7[l])) + tail[l];
-    }
-    Some(out)
-}
-
 /// True when some lane is below `limit` (no early exit, so it vectorises).
 #[inline(always)]
 fn any_below(values: &[f64; LANES], limit: f64) -> bool {
@@ -251,12 +197,10 @@ pub(crate) fn two_nearest_blocked(blocks: &Blocks, x: &[f64]) -> ((usize, f64), 
     let width = blocks.stride * LANES;
     if width > 0 {
         for (bi, block) in blocks.values.chunks_exact(width).enumerate() {
-            // A block none of whose nodes beats the second best changes nothing; it is dropped as soon
-            // as its partial sums show it.
-            if let Some(d) = block_squared_bounded(block, x, second.1) {
-                if any_below(&d, second.1) {
-                    offer(&d, bi * LANES, blocks.len, &mut best, &mut second);
-                }
+            let d = block_squared(block, x);
+            // A block none of whose nodes beats the second best changes nothing.
+            if any_below(&d, second.1) {
+                offer(&d, bi * LANES, blocks.len, &mut best, &mut second);
             }
         }
     }
@@ -553,55 +497,6 @@ mod tests {
                         }
                     }
                 }
-            }
-        }
-    }
-
-    /// The plain scan drops far blocks early and still returns exactly what the row scan returns:
-    /// near nodes scattered over far blocks (so the second best shrinks late), exact ties with the
-    /// second best, and the bounded block sum itself (None when no lane can end below the limit, the
-    /// bits of the full sum otherwise).
-    #[test]
-    fn pruned_plain_scan_equals_the_full_scan() {
-        for dim in [33, 40, 64, 117, 702] {
-            let n = 203;
-            let x = values(dim, dim, 97);
-            let mut rows = Vec::with_capacity(n * dim);
-            for j in 0..n {
-                // Every 17th node is near the query, getting nearer with j; the rest are far.
-                let scale = if j % 17 == 5 {
-                    1.0 / (j as f64 + 1.0)
-                } else {
-                    3.0
-                };
-                let noise = values(dim, j * 31 + dim, 89);
-                rows.extend(x.iter().zip(&noise).map(|(q, e)| q + scale * (e - 0.5)));
-            }
-            // A later copy of the nearest node: an exact tie that must not replace it.
-            let nearest = (0..n).filter(|j| j % 17 == 5).max().unwrap();
-            let copy: Vec<f64> = rows[nearest * dim..(nearest + 1) * dim].to_vec();
-            rows.extend(copy);
-            let blocks = Blocks::build(&rows, dim);
-            let want = two_nearest(&rows, dim, &x);
-            let got = two_nearest_blocked(&blocks, &x);
-            assert_eq!((got.0 .0, got.1 .0), (want.0 .0, want.1 .0), "dim {dim}");
-            assert_eq!(got.0 .1.to_bits(), want.0 .1.to_bits());
-            assert_eq!(got.1 .1.to_bits(), want.1 .1.to_bits());
-            assert_eq!(scan(&blocks, dim, &x, None), got);
-            // The first block is far (its only near node, 5, is farther than the best): dropped
-            // against the best's distance once dim allows a look, and exact against no limit.
-            let width = dim * LANES;
-            let first = &blocks.values[..width];
-            assert_eq!(
-                block_squared_bounded(first, &x, f64::INFINITY).map(|d| d.map(f64::to_bits)),
-                Some(block_squared(first, &x).map(f64::to_bits))
-            );
-            if dim / 8 > CHECK_CHUNKS {
-                assert_eq!(
-                    block_squared_bounded(first, &x, want.0 .1),
-                    None,
-                    "dim {dim}"
-                );
             }
         }
     }
