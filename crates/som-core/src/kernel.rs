@@ -501,6 +501,37 @@ mod tests {
         }
     }
 
+    /// Near nodes scattered among far ones (the best and second change late in the scan) and an exact
+    /// tie with the best: the blocked scan returns exactly what the row scan returns.
+    #[test]
+    fn the_blocked_scan_follows_late_changes_and_ties() {
+        for dim in [33, 40, 64, 117, 702] {
+            let n = 203;
+            let x = values(dim, dim, 97);
+            let mut rows = Vec::with_capacity((n + 1) * dim);
+            for j in 0..n {
+                let scale = if j % 17 == 5 {
+                    1.0 / (j as f64 + 1.0)
+                } else {
+                    3.0
+                };
+                let noise = values(dim, j * 31 + dim, 89);
+                rows.extend(x.iter().zip(&noise).map(|(q, e)| q + scale * (e - 0.5)));
+            }
+            let nearest = (0..n).filter(|j| j % 17 == 5).max().unwrap();
+            let copy: Vec<f64> = rows[nearest * dim..(nearest + 1) * dim].to_vec();
+            rows.extend(copy);
+            let blocks = Blocks::build(&rows, dim);
+            let want = two_nearest(&rows, dim, &x);
+            let got = two_nearest_blocked(&blocks, &x);
+            assert_eq!((got.0 .0, got.1 .0), (want.0 .0, want.1 .0), "dim {dim}");
+            assert_eq!((got.0 .0, got.1 .0), (nearest, n), "dim {dim}");
+            assert_eq!(got.0 .1.to_bits(), want.0 .1.to_bits());
+            assert_eq!(got.1 .1.to_bits(), want.1 .1.to_bits());
+            assert_eq!(scan(&blocks, dim, &x, None), got);
+        }
+    }
+
     #[test]
     fn blocks_lay_node_values_out_by_lane() {
         let rows: Vec<f64> = (0..9 * 2).map(|v| v as f64).collect();
