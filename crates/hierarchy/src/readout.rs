@@ -112,6 +112,9 @@ impl NodeBlocks {
 /// so eight independent sums run side by side instead of one long chain and the result is the plain
 /// node-by-node scan's to the bit (tested); pulp compiles the scan for the widest vector unit found at
 /// run time.
+///
+/// # Panics
+/// When `input` has fewer than `blocks.dim()` values (callers check their rows' width first).
 pub fn nearest_blocked(blocks: &NodeBlocks, input: &[f64], k: usize, out: &mut Vec<(usize, f64)>) {
     struct Scan<'a> {
         blocks: &'a NodeBlocks,

@@ -104,6 +104,9 @@ pub fn knn_classify(
         labels.len(),
         train.nrows()
     );
+    if let Some(&l) = labels.iter().find(|&&l| l as usize >= classes) {
+        anyhow::bail!("k-NN: label {l} of a training row, but only {classes} classes");
+    }
     let (mean, inv) = standardiser(train);
     let tr = standardised(train, &mean, &inv);
     let te = standardised(test, &mean, &inv);
@@ -462,6 +465,8 @@ mod tests {
             err.to_string().contains("2 labels for 4 training rows"),
             "{err}"
         );
+        let err = knn_classify(&train, &[0, 1, 0, 2], &test, 1, 2).unwrap_err();
+        assert!(err.to_string().contains("label 2"), "{err}");
     }
 
     #[test]
