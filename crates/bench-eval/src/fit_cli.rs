@@ -7,7 +7,8 @@
 //! subject, and there must be at least two subjects: the candidates of the protocols' grid
 //! ([`crate::protocols::recognition::grid`], architecture A or B) and their readouts are scored by
 //! leave-one-subject-out cross-validation ([`hierarchy::select::select`]; `--max-folds N` groups the
-//! subjects into at most N folds, [`hierarchy::select::select_folds`]), the best mean
+//! subjects into at most N folds, [`hierarchy::select::select_folds`]; `--halving` trains only the better
+//! half of the candidates past the first fold, [`hierarchy::select::Schedule::Halving`]), the best mean
 //! macro F per decision wins, and that architecture (its torso scaling and readout included, so the
 //! saved model reads raw joints) is trained on every sequence (with mirrored copies when the candidate
 //! asks) and written atomically. Progress goes to standard error; the grid, the scores and the choice
@@ -25,8 +26,8 @@ use serde::Serialize;
 use serde_json::json;
 
 use crate::protocols::recognition::{
-    base_a, base_b, candidate_sets, grid, prepare, select_folds, subjects, validation_folds,
-    Candidate, Encoding, LabelledSequence,
+    base_a, base_b, candidate_sets, grid, prepare, select_many, subjects, validation_folds,
+    Candidate, Encoding, LabelledSequence, Schedule,
 };
 use crate::protocols::{heartbeat, Context};
 
@@ -70,6 +71,12 @@ pub struct FitCmd {
     /// fold per subject (leave one subject out).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(2..))]
     pub max_folds: Option<u32>,
+    /// Successive halving (`hierarchy::select::Schedule::Halving`, as the cross-subject recognition
+    /// protocols choose): every candidate is trained on the first fold, and only the better half of them
+    /// (rounded up) by macro F per frame there go on to the other folds. Saves trainings on large grids;
+    /// by default every candidate runs every fold.
+    #[arg(long)]
+    pub halving: bool,
     /// A smaller grid and one epoch a layer (for a first look; the protocols' `--quick`).
     #[arg(long)]
     pub quick: bool,
@@ -208,8 +215,31 @@ pub fn run_fit(cmd: &FitCmd) -> Result<FitSummary> {
     );
     let started = Instant::now();
     let selection = heartbeat::run("fit", &ctx, || {
-        select_folds(&ctx, &candidates, &classes, &all, max_folds)
+        let schedule = if cmd.halving {
+            Schedule::Halving
+        } else {
+            Schedule::Full
+        };
+        let mut s = select_many(
+            &ctx,
+            &[("", candidates.as_slice())],
+            &classes,
+            &all,
+            max_folds,
+            schedule,
+        )?;
+        Ok::<_, anyhow::Error>(s.pop().expect("one selection a grid"))
     })?;
+    let stopped: Vec<&str> = (0..candidates.len())
+        .filter(|&c| selection.stopped_early(c))
+        .map(|c| candidates[c].name.as_str())
+        .collect();
+    if !stopped.is_empty() {
+        eprintln!(
+            "fit: halving stopped {} after the first fold",
+            stopped.join(", ")
+        );
+    }
     let select_seconds = started.elapsed().as_secs_f64();
     let chosen = selection.chosen(&candidates);
     let scores = selection.scores[selection.candidate]
@@ -244,6 +274,7 @@ pub fn run_fit(cmd: &FitCmd) -> Result<FitSummary> {
             "classes": classes,
             "subjects": persons,
             "folds": folds,
+            "halving": cmd.halving,
             "architecture": format!("{:?}", cmd.architecture),
             "quick": cmd.quick,
             "seed": cmd.seed,

@@ -43,6 +43,7 @@ fn cmd(data: PathBuf, out: PathBuf, report: Option<PathBuf>) -> FitCmd {
         architecture: Architecture::A,
         candidates: Vec::new(),
         max_folds: None,
+        halving: false,
         quick: true,
         seed: 3,
         out,
@@ -157,4 +158,38 @@ fn fit_groups_subjects_into_at_most_max_folds_folds() {
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
     assert_eq!(json["folds"], serde_json::json!([[1], [2], [3]]));
+}
+
+#[test]
+fn fit_halves_its_candidates_after_the_first_fold_when_asked() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = csv(dir.path(), 3, true);
+    let (out, report) = (dir.path().join("mine.model"), dir.path().join("fit.json"));
+    // The preset against one whose top layer has two nodes for five actions: far behind on any fold.
+    let (plain, starved) = (
+        dir.path().join("plain.toml"),
+        dir.path().join("starved.toml"),
+    );
+    std::fs::write(&plain, "").unwrap();
+    std::fs::write(&starved, "[layers.sts]\nmax_nodes = 2\n").unwrap();
+    let mut c = cmd(data, out.clone(), Some(report.clone()));
+    c.candidates = vec![plain, starved];
+    c.halving = true;
+    let summary = run_fit(&c).unwrap();
+    assert_eq!(summary.chosen, "plain");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    assert_eq!(json["halving"], serde_json::json!(true));
+    let folds: Vec<u64> = json["grid"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["folds"].as_u64().unwrap())
+        .collect();
+    assert_eq!(
+        folds,
+        vec![3, 1],
+        "the starved candidate stops after the first fold"
+    );
+    assert!(Hierarchy::load(&out).is_ok());
 }

@@ -355,8 +355,12 @@ pub struct Selection {
     /// The chosen sequence vote: of the chosen candidate and readout, the vote with the higher mean
     /// validation sequence accuracy (ties to the candidate's own).
     pub sequence_vote: SequenceVote,
-    /// Per candidate, per readout of its [`Candidate::readouts`] (in order), the validation scores.
+    /// Per candidate, per readout of its [`Candidate::readouts`] (in order), the validation scores: means
+    /// over the folds the candidate ran ([`Selection::folds`]).
     pub scores: Vec<Vec<Validation>>,
+    /// Per candidate, the validation folds it was trained on: all of them, or only the first when
+    /// [`Schedule::Halving`] stopped it there. Only candidates that ran every fold can be chosen.
+    pub folds: Vec<usize>,
 }
 
 impl Selection {
@@ -377,13 +381,20 @@ impl Selection {
         self.scores[self.candidate][r]
     }
 
-    /// The scores as JSON: per candidate its name and, per readout, k, w and the scores.
+    /// Whether candidate `c` ran fewer folds than the chosen one ([`Schedule::Halving`] stopped it after
+    /// the first).
+    pub fn stopped_early(&self, c: usize) -> bool {
+        self.folds[c] < self.folds[self.candidate]
+    }
+
+    /// The scores as JSON: per candidate its name, the folds it ran and, per readout, k, w and the scores.
     pub fn to_json(&self, grid: &[Candidate]) -> serde_json::Value {
         serde_json::Value::Array(
             grid.iter()
                 .zip(&self.scores)
-                .map(|(c, sc)| {
-                    json!({"candidate": c.name, "readouts": c.readouts.iter().zip(sc).map(|(&(k, w), v)| {
+                .zip(&self.folds)
+                .map(|((c, sc), folds)| {
+                    json!({"candidate": c.name, "folds": folds, "readouts": c.readouts.iter().zip(sc).map(|(&(k, w), v)| {
                         json!({"readout_neighbours": k, "frame_window": w, "f_frame": v.f_frame,
                             "f_window": v.f_window, "sequence_accuracy": v.sequence_accuracy,
                             "sequence_accuracy_majority": v.sequence_accuracy_majority,
@@ -430,27 +441,67 @@ pub fn select_folds(
     train: &[&LabelledSequence],
     max_folds: usize,
 ) -> Result<Selection> {
+    let mut s = select_many(
+        progress,
+        &[("", grid)],
+        classes,
+        train,
+        max_folds,
+        Schedule::Full,
+    )?;
+    Ok(s.pop().expect("one selection a grid"))
+}
+
+/// How [`select_many`] spends its trainings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Schedule {
+    /// Every candidate on every fold.
+    Full,
+    /// Successive halving with one cut (Jamieson and Talwalkar 2016, with its usual factor 2): every
+    /// candidate is trained on the first fold, and the better half of them (rounded up) by their best F per
+    /// frame there (over their readouts; ties to the earlier candidate) go on to the other folds; the
+    /// choice is among those. With four candidates it saves a third of the trainings, with three (or two)
+    /// two of nine (two of six: one of them chosen on one fold). With one fold it is [`Schedule::Full`].
+    Halving,
+}
+
+/// [`select_folds`] for several grids on the same training sequences at once (architectures A and B of a
+/// protocol, say), on a [`Schedule`]: every (grid, candidate, fold) training of a round joins one pool,
+/// the costliest first, so that no core waits for the last fold of one grid before the next grid starts.
+/// With [`Schedule::Full`] each grid's selection is the one [`select_folds`] makes of it alone (the
+/// trainings are deterministic and gathered by job). A non-empty label prefixes the grid's progress
+/// lines.
+pub fn select_many(
+    progress: &dyn SelectionProgress,
+    grids: &[(&str, &[Candidate])],
+    classes: &[String],
+    train: &[&LabelledSequence],
+    max_folds: usize,
+    schedule: Schedule,
+) -> Result<Vec<Selection>> {
+    if grids.is_empty() {
+        return Ok(Vec::new());
+    }
     let groups = validation_folds(&subjects(train), max_folds);
-    let jobs: Vec<(usize, usize)> = (0..grid.len())
-        .flat_map(|c| (0..groups.len()).map(move |f| (c, f)))
-        .collect();
-    progress.stage(
-        "validation folds (candidates x training persons left out)",
-        jobs.len(),
-    );
+    let prefix = |g: usize| match grids[g].0 {
+        "" => String::new(),
+        label => format!("{label}: "),
+    };
     // Longest first (an estimate from the training frames, the mirrored copies and the layers' sizes), so
     // that the last fold to finish is a short one; the results are gathered by job, so the order changes
     // the wall time only.
-    let cost = |&(c, f): &(usize, usize)| -> f64 {
+    let cost = |&(g, c, f): &(usize, usize, usize)| -> f64 {
         let frames: usize = train
             .iter()
             .filter(|s| !groups[f].contains(&s.subject))
             .map(|s| s.poses.nrows())
             .sum();
-        let copies = if grid[c].mirror { 2.0 } else { 1.0 };
-        frames as f64 * copies * training_weight(&grid[c].config)
+        let candidate = &grids[g].1[c];
+        let copies = if candidate.mirror { 2.0 } else { 1.0 };
+        frames as f64 * copies * training_weight(&candidate.config)
     };
-    let folds: Vec<Vec<Evaluation>> = longest_first(&jobs, cost, |&(c, f)| {
+    let work = |&(g, c, f): &(usize, usize, usize)| -> Result<Vec<Evaluation>> {
+        let candidate = &grids[g].1[c];
         let left_out = &groups[f];
         let inner_train: Vec<&LabelledSequence> = train
             .iter()
@@ -467,82 +518,164 @@ pub fn select_folds(
             many => format!("persons {many:?}"),
         };
         let e = evaluate_candidate_readouts(
-            &grid[c],
+            candidate,
             classes,
             &inner_train,
             &inner_test,
-            &grid[c].readouts,
+            &candidate.readouts,
         )?;
-        let best = e
-            .iter()
-            .map(|e| e.confusion.metrics().f_score)
-            .fold(f64::NEG_INFINITY, f64::max);
         progress.say(format!(
-            "  {} without {p}: F {:.3} (readout {:?}), best readout F {best:.3}",
-            grid[c].name,
+            "  {}{} without {p}: F {:.3} (readout {:?}), best readout F {:.3}",
+            prefix(g),
+            candidate.name,
             e[0].confusion.metrics().f_score,
-            grid[c].readouts[0],
+            candidate.readouts[0],
+            best_f(&e),
         ));
         progress.advance();
         Ok(e)
-    })?;
-    let n = groups.len().max(1) as f64;
-    let mut scores = Vec::new();
-    let mut best: Option<(usize, usize, f64)> = None;
-    for (c, Candidate { name, readouts, .. }) in grid.iter().enumerate() {
-        let mut per_readout = Vec::with_capacity(readouts.len());
-        for (r, &(k, w)) in readouts.iter().enumerate() {
-            let mut v = Validation {
-                f_frame: 0.0,
-                f_window: 0.0,
-                sequence_accuracy: 0.0,
-                sequence_accuracy_majority: 0.0,
-                sequence_accuracy_histograms: 0.0,
-            };
-            for (_, e) in jobs.iter().zip(&folds).filter(|((jc, _), _)| *jc == c) {
-                let e = &e[r];
-                v.f_frame += e.confusion.metrics().f_score / n;
-                v.f_window += e.window_confusion.metrics().f_score / n;
-                v.sequence_accuracy += e.sequence_confusion.metrics().accuracy / n;
-                v.sequence_accuracy_majority +=
-                    e.sequence_confusion_majority.metrics().accuracy / n;
-                v.sequence_accuracy_histograms +=
-                    e.sequence_confusion_histograms.metrics().accuracy / n;
+    };
+    let every = |folds: std::ops::Range<usize>, keep: &dyn Fn(usize, usize) -> bool| {
+        let mut jobs = Vec::new();
+        for (g, (_, grid)) in grids.iter().enumerate() {
+            for c in (0..grid.len()).filter(|&c| keep(g, c)) {
+                jobs.extend(folds.clone().map(|f| (g, c, f)));
             }
-            progress.say(format!(
-                "validation {name}, readout k {k} w {w}: mean F per frame {:.3}, per window {:.3}, \
-                 sequence accuracy {:.3} (majority {:.3}, histograms {:.3})",
-                v.f_frame,
-                v.f_window,
-                v.sequence_accuracy,
-                v.sequence_accuracy_majority,
-                v.sequence_accuracy_histograms
-            ));
-            if best.is_none_or(|(_, _, f)| v.f_frame > f) {
-                best = Some((c, r, v.f_frame));
-            }
-            per_readout.push(v);
         }
-        scores.push(per_readout);
+        jobs
+    };
+    let mut jobs: Vec<(usize, usize, usize)>;
+    let mut folds: Vec<Vec<Evaluation>>;
+    match schedule {
+        Schedule::Halving if groups.len() > 1 => {
+            jobs = every(0..1, &|_, _| true);
+            progress.stage(
+                "validation, first fold (every candidate; the better half goes on)",
+                jobs.len(),
+            );
+            folds = longest_first(&jobs, cost, work)?;
+            // Per grid, its candidates by their first fold's best F (over their readouts), best first,
+            // ties to the earlier candidate; the first half (rounded up) goes on.
+            let mut ahead: Vec<(usize, usize)> = Vec::new();
+            for (g, (_, grid)) in grids.iter().enumerate() {
+                let mut ranked: Vec<(usize, f64)> = jobs
+                    .iter()
+                    .zip(&folds)
+                    .filter(|((jg, _, _), _)| *jg == g)
+                    .map(|(&(_, c, _), e)| (c, best_f(e)))
+                    .collect();
+                ranked.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+                let keep = grid.len().div_ceil(2);
+                for (i, &(c, f)) in ranked.iter().enumerate() {
+                    if i < keep {
+                        ahead.push((g, c));
+                    } else {
+                        progress.say(format!(
+                            "{}{} stops after the first fold: F {f:.3}, not in the better {keep} of {}",
+                            prefix(g),
+                            grid[c].name,
+                            grid.len()
+                        ));
+                    }
+                }
+            }
+            let rest = every(1..groups.len(), &|g, c| ahead.contains(&(g, c)));
+            progress.stage(
+                "validation, other folds (the better half of the candidates)",
+                rest.len(),
+            );
+            folds.extend(longest_first(&rest, cost, work)?);
+            jobs.extend(rest);
+        }
+        _ => {
+            jobs = every(0..groups.len(), &|_, _| true);
+            progress.stage(
+                "validation folds (candidates x training persons left out)",
+                jobs.len(),
+            );
+            folds = longest_first(&jobs, cost, work)?;
+        }
     }
-    let (candidate, r, _) = best.ok_or(DataError::NoCandidates)?;
-    let own = grid[candidate].config.sequence_vote;
-    let other = match own {
-        SequenceVote::Majority => SequenceVote::Histograms,
-        SequenceVote::Histograms => SequenceVote::Majority,
-    };
-    let v = scores[candidate][r];
-    let sequence_vote = if v.sequence_accuracy_by(other) > v.sequence_accuracy_by(own) {
-        other
-    } else {
-        own
-    };
-    Ok(Selection {
-        candidate,
-        readout: grid[candidate].readouts[r],
-        sequence_vote,
-        scores,
-    })
+    let all_folds = groups.len().max(1);
+    let mut selections = Vec::with_capacity(grids.len());
+    for (g, (_, grid)) in grids.iter().enumerate() {
+        let mut scores = Vec::new();
+        let mut ran = Vec::new();
+        let mut best: Option<(usize, usize, f64)> = None;
+        for (c, Candidate { name, readouts, .. }) in grid.iter().enumerate() {
+            let evals: Vec<&Vec<Evaluation>> = jobs
+                .iter()
+                .zip(&folds)
+                .filter(|((jg, jc, _), _)| (*jg, *jc) == (g, c))
+                .map(|(_, e)| e)
+                .collect();
+            let n = evals.len().max(1) as f64;
+            let mut per_readout = Vec::with_capacity(readouts.len());
+            for (r, &(k, w)) in readouts.iter().enumerate() {
+                let mut v = Validation {
+                    f_frame: 0.0,
+                    f_window: 0.0,
+                    sequence_accuracy: 0.0,
+                    sequence_accuracy_majority: 0.0,
+                    sequence_accuracy_histograms: 0.0,
+                };
+                for e in &evals {
+                    let e = &e[r];
+                    v.f_frame += e.confusion.metrics().f_score / n;
+                    v.f_window += e.window_confusion.metrics().f_score / n;
+                    v.sequence_accuracy += e.sequence_confusion.metrics().accuracy / n;
+                    v.sequence_accuracy_majority +=
+                        e.sequence_confusion_majority.metrics().accuracy / n;
+                    v.sequence_accuracy_histograms +=
+                        e.sequence_confusion_histograms.metrics().accuracy / n;
+                }
+                progress.say(format!(
+                    "validation {}{name}, readout k {k} w {w}: mean F per frame {:.3}, per window {:.3}, \
+                     sequence accuracy {:.3} (majority {:.3}, histograms {:.3}; {} of {all_folds} folds)",
+                    prefix(g),
+                    v.f_frame,
+                    v.f_window,
+                    v.sequence_accuracy,
+                    v.sequence_accuracy_majority,
+                    v.sequence_accuracy_histograms,
+                    evals.len(),
+                ));
+                if evals.len() == all_folds && best.is_none_or(|(_, _, f)| v.f_frame > f) {
+                    best = Some((c, r, v.f_frame));
+                }
+                per_readout.push(v);
+            }
+            scores.push(per_readout);
+            ran.push(evals.len());
+        }
+        let (candidate, r, _) = best.ok_or(DataError::NoCandidates)?;
+        let own = grid[candidate].config.sequence_vote;
+        let other = match own {
+            SequenceVote::Majority => SequenceVote::Histograms,
+            SequenceVote::Histograms => SequenceVote::Majority,
+        };
+        let v = scores[candidate][r];
+        let sequence_vote = if v.sequence_accuracy_by(other) > v.sequence_accuracy_by(own) {
+            other
+        } else {
+            own
+        };
+        selections.push(Selection {
+            candidate,
+            readout: grid[candidate].readouts[r],
+            sequence_vote,
+            scores,
+            folds: ran,
+        });
+    }
+    Ok(selections)
+}
+
+/// The best macro F per decision of one training's readouts.
+fn best_f(e: &[Evaluation]) -> f64 {
+    e.iter()
+        .map(|e| e.confusion.metrics().f_score)
+        .fold(f64::NEG_INFINITY, f64::max)
 }
 
 /// A training's relative cost per frame: over the layers, node cap x inputs x window x epochs /

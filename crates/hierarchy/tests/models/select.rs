@@ -415,3 +415,70 @@ fn longest_first_runs_the_costliest_first_and_answers_in_job_order() {
         .unwrap()
         .is_empty());
 }
+
+/// Several grids selected in one pool give each grid the selection it gets alone; successive halving
+/// trains every candidate on the first fold, and only the better half there (rounded up) go on and can be
+/// chosen.
+#[test]
+fn grids_selected_together_and_halved_keep_their_choices() {
+    use hierarchy::select::{self, Schedule};
+    let (names, labelled) = labelled(|s, _| s < 3);
+    let refs: Vec<&LabelledSequence> = labelled.iter().collect();
+    let base = small(ArchitectureConfig::architecture_a());
+    let specs = ["preset".to_string(), "mirror".to_string()];
+    let a = select::candidates(&base, &specs, true, 7).unwrap();
+    let b = select::candidates(&base, &["torso".to_string()], true, 8).unwrap();
+    let bits = |s: &select::Selection| -> Vec<u64> {
+        s.scores
+            .iter()
+            .flatten()
+            .flat_map(|v| [v.f_frame.to_bits(), v.sequence_accuracy.to_bits()])
+            .collect()
+    };
+    let alone = [
+        select::select(&(), &a, &names, &refs).unwrap(),
+        select::select(&(), &b, &names, &refs).unwrap(),
+    ];
+    let grids = [("A", a.as_slice()), ("B", b.as_slice())];
+    let together = select::select_many(&(), &grids, &names, &refs, 3, Schedule::Full).unwrap();
+    for (x, y) in alone.iter().zip(&together) {
+        assert_eq!((x.candidate, x.readout), (y.candidate, y.readout));
+        assert_eq!(bits(x), bits(y));
+        assert_eq!(y.folds, vec![3; y.scores.len()]);
+    }
+    // Halving: of A's two candidates the first fold's better one goes on; B's one runs every fold.
+    let halved = select::select_many(&(), &grids, &names, &refs, 3, Schedule::Halving).unwrap();
+    let first_fold = |c: usize| {
+        let tr: Vec<&LabelledSequence> = refs.iter().copied().filter(|s| s.subject != 0).collect();
+        let te: Vec<&LabelledSequence> = refs.iter().copied().filter(|s| s.subject == 0).collect();
+        select::evaluate_candidate_readouts(&a[c], &names, &tr, &te, &a[c].readouts)
+            .unwrap()
+            .iter()
+            .map(|e| e.confusion.metrics().f_score)
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    let f: Vec<f64> = (0..a.len()).map(first_fold).collect();
+    let better = usize::from(f[1] > f[0]);
+    let h = &halved[0];
+    assert_eq!(h.folds[better], 3, "first fold F {f:?}");
+    assert_eq!(h.folds[1 - better], 1, "first fold F {f:?}");
+    assert!(h.stopped_early(1 - better) && !h.stopped_early(better));
+    assert_eq!(
+        h.candidate, better,
+        "only a candidate that ran every fold is chosen"
+    );
+    // The one that went on has its full scores; the one that stopped, its first fold's.
+    for (x, y) in alone[0].scores[better].iter().zip(&h.scores[better]) {
+        assert_eq!(x.f_frame.to_bits(), y.f_frame.to_bits());
+    }
+    let stopped = h.scores[1 - better]
+        .iter()
+        .map(|v| v.f_frame)
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert_eq!(stopped.to_bits(), f[1 - better].to_bits());
+    assert_eq!(bits(&halved[1]), bits(&alone[1]));
+    assert!(matches!(
+        select::select_many(&(), &[("", &[][..])], &names, &refs, 3, Schedule::Halving),
+        Err(HierarchyError::Data(DataError::NoCandidates))
+    ));
+}

@@ -327,6 +327,7 @@ mod tests {
             readout: (1, 5),
             sequence_vote: SequenceVote::Histograms,
             scores: vec![vec![v(0.5), v(0.75), v(0.25)]],
+            folds: vec![3],
         };
         let text = readout_section(&candidate, &sel).unwrap();
         assert!(text.contains("(chosen)"), "{text}");

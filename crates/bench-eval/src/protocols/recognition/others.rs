@@ -101,10 +101,25 @@ pub fn run_gwr_vs_gng(ctx: &Context) -> Result<Outcome> {
             .iter()
             .map(|&l| candidate(format!("lambda {l}"), base.with_gng_layers(l)))
             .collect();
+        // Both networks' growth parameters in one pool of trainings (a grid of one is not selected).
+        let to_select: Vec<(&str, &[Candidate])> = [("GWR", &gwr_grid), ("GNG", &gng_grid)]
+            .into_iter()
+            .filter(|(_, g)| g.len() > 1)
+            .map(|(n, g)| (n, g.as_slice()))
+            .collect();
+        let mut selections = select_many(
+            ctx,
+            &to_select,
+            &data.classes,
+            &train,
+            usize::MAX,
+            Schedule::Full,
+        )?
+        .into_iter();
         let mut choices = Vec::new();
         for grid in [&gwr_grid, &gng_grid] {
             let selection = if grid.len() > 1 {
-                Some(select(ctx, grid, &data.classes, &train)?)
+                selections.next()
             } else {
                 None
             };
@@ -134,19 +149,24 @@ pub fn run_gwr_vs_gng(ctx: &Context) -> Result<Outcome> {
         let gng = choices[1].0.config.clone();
         let mut f = Vec::new();
         let mut fscore = Vec::new();
-        let gwr_eval = evaluate(&gwr, &data.classes, &train, &test)?;
-        let matched = gng_at_counts(&gwr, &gwr_eval.nodes, gwr_eval.train_frames);
-        let rows_of = [
-            (prose.text("gwr", &[])?, &gwr),
-            (prose.text("gng", &[])?, &gng),
-            (prose.text("gng_matched", &[])?, &matched),
+        // GWR (then GNG at its node counts) beside GNG with its own: two trainings at once.
+        let (gwr_evals, gng_eval) = rayon::join(
+            || -> Result<_> {
+                let gwr_eval = evaluate(&gwr, &data.classes, &train, &test)?;
+                let matched = gng_at_counts(&gwr, &gwr_eval.nodes, gwr_eval.train_frames);
+                let matched_eval = evaluate(&matched, &data.classes, &train, &test)?;
+                Ok((gwr_eval, matched_eval))
+            },
+            || evaluate(&gng, &data.classes, &train, &test),
+        );
+        let (gwr_eval, matched_eval) = gwr_evals?;
+        let evals = [gwr_eval, gng_eval?, matched_eval];
+        let names = [
+            prose.text("gwr", &[])?,
+            prose.text("gng", &[])?,
+            prose.text("gng_matched", &[])?,
         ];
-        for (i, (name, config)) in rows_of.iter().enumerate() {
-            let e = if i == 0 {
-                gwr_eval.clone()
-            } else {
-                evaluate(config, &data.classes, &train, &test)?
-            };
+        for (name, e) in names.iter().zip(evals) {
             let m = e.confusion.metrics();
             let sm = e.sequence_confusion.metrics();
             ctx.say(format!("{} {name}: F {:.3}", encoding.name(), m.f_score));
@@ -281,28 +301,59 @@ pub(super) fn cross_subject(
     let mut table = Vec::new();
     let persons = subjects(&train);
     let mut readout_text = String::new();
+    // Per architecture the candidates: the preset as it ran before (layer 1 on every 2nd frame) and the
+    // default grid of the CAD-60 selection (quick: the preset alone), each with its readouts; chosen in at
+    // most SELECTION_FOLDS folds of the training subjects. The test subjects never take part.
+    let mut grids = Vec::new();
     for (arch, base) in [("A", base_a(ctx)), ("B", base_b(ctx))] {
         let mut config = with_subsample(&base, 2, 1);
         config.seed = ctx.seed;
-        // The readout (k, w) by leave-one-training-subject-out with the preset layers; the test subjects
-        // never take part.
         let preset = Candidate {
             name: format!("preset {arch}"),
             readouts: readout_grid(&config, ctx.quick),
             config,
             mirror: false,
         };
-        // The candidates: the preset as it ran before (layer 1 on every 2nd frame) and the default grid
-        // of the CAD-60 selection (quick: the preset alone), each with its readouts; chosen in at most
-        // SELECTION_FOLDS folds of the training subjects. The test subjects never take part.
         let mut cands = vec![preset];
         if !ctx.quick {
             cands.extend(grid(&base, false, ctx.seed)?);
         }
-        let selection = select_folds(ctx, &cands, &data.classes, &train, SELECTION_FOLDS)?;
-        let chosen = selection.chosen(&cands);
+        grids.push((arch, cands));
+    }
+    // Both architectures' selections share one pool of trainings (no core waits for A's last fold), by
+    // successive halving: only the better half of the candidates on the first fold go on (with four
+    // candidates an architecture it saves a third of the trainings, and the eight first-fold trainings
+    // fill both cores; the CAD-60 protocols, three candidates, run every fold: the cut's wait for the
+    // first fold would cost them about what it saves).
+    let selections = select_many(
+        ctx,
+        &grids
+            .iter()
+            .map(|(arch, c)| (*arch, c.as_slice()))
+            .collect::<Vec<_>>(),
+        &data.classes,
+        &train,
+        SELECTION_FOLDS,
+        Schedule::Halving,
+    )?;
+    let chosen: Vec<Candidate> = grids
+        .iter()
+        .zip(&selections)
+        .map(|((_, cands), s)| s.chosen(cands))
+        .collect();
+    // The chosen candidates as validated (with their mirrored training copies when they ask for them),
+    // both architectures at once.
+    ctx.stage("the chosen architectures trained and tested", chosen.len());
+    let finals = try_parallel_map(&chosen, &|c: &Candidate| {
+        let e = evaluate_candidate(c, &data.classes, &train, &test);
+        ctx.advance();
+        Ok(e?)
+    })?;
+    let folds = validation_folds(&persons, SELECTION_FOLDS);
+    for ((((arch, cands), selection), chosen), e) in
+        grids.iter().zip(&selections).zip(&chosen).zip(&finals)
+    {
         let config = chosen.config.clone();
-        let folds = validation_folds(&persons, SELECTION_FOLDS);
         readout_text.push_str(&prose.text(
             "readout",
             &[
@@ -310,16 +361,14 @@ pub(super) fn cross_subject(
                 ("persons", format!("{persons:?}")),
                 ("folds", folds.len().to_string()),
                 ("groups", format!("{folds:?}")),
-                ("table", grid_table(&cands, Some(&selection))),
+                ("table", grid_table(cands, Some(selection))),
                 (
                     "section",
-                    readout_section(&cands[selection.candidate], &selection)?,
+                    readout_section(&cands[selection.candidate], selection)?,
                 ),
                 ("config", config.to_toml_string()),
             ],
         )?);
-        // The chosen candidate as validated: with its mirrored training copies when it asks for them.
-        let e = evaluate_candidate(&chosen, &data.classes, &train, &test)?;
         let m = e.confusion.metrics();
         let sm = e.sequence_confusion.metrics();
         ctx.say(format!("{id} {arch}: F {:.3}", m.f_score));
@@ -352,7 +401,7 @@ pub(super) fn cross_subject(
                 "frame_window": config.frame_window},
             "readout_grid": {"readout_neighbours": READOUT_NEIGHBOURS, "frame_window": FRAME_WINDOWS},
             "chosen_candidate": cands[selection.candidate].name,
-            "validation": selection.to_json(&cands)}),
+            "validation": selection.to_json(cands)}),
         );
     }
     let (baselines, note, baseline_json) =

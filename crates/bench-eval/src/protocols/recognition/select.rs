@@ -12,9 +12,9 @@ pub use hierarchy::config::variant::{
 /// Evaluation, candidates, readouts and the leave-one-training-person-out choice are the hierarchy's.
 pub use hierarchy::select::{
     candidate_sets, candidates, evaluate, evaluate_candidate, evaluate_candidate_readouts,
-    evaluate_readouts, readout_grid, select, select_folds, sliding_majority, subjects,
-    validation_folds, Candidate, Evaluation, LabelledSequence, Selection, SelectionProgress,
-    Validation, DEFAULT_GRID, FRAME_WINDOWS, READOUT_NEIGHBOURS, WINDOW_FRAMES,
+    evaluate_readouts, readout_grid, select, select_folds, select_many, sliding_majority, subjects,
+    validation_folds, Candidate, Evaluation, LabelledSequence, Schedule, Selection,
+    SelectionProgress, Validation, DEFAULT_GRID, FRAME_WINDOWS, READOUT_NEIGHBOURS, WINDOW_FRAMES,
 };
 
 impl SelectionProgress for Context {
