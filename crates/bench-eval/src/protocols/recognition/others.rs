@@ -342,13 +342,33 @@ pub(super) fn cross_subject(
         .map(|((_, cands), s)| s.chosen(cands))
         .collect();
     // The chosen candidates as validated (with their mirrored training copies when they ask for them),
-    // both architectures at once.
-    ctx.stage("the chosen architectures trained and tested", chosen.len());
-    let finals = try_parallel_map(&chosen, &|c: &Candidate| {
-        let e = evaluate_candidate(c, &data.classes, &train, &test);
-        ctx.advance();
-        Ok(e?)
-    })?;
+    // both architectures at once, and beside them the baselines (a core would otherwise wait for A).
+    ctx.stage(
+        format!(
+            "the chosen architectures trained and tested, and the baselines (frame 5-NN over {} \
+             training sequences, the sequence logistic regression)",
+            train.len()
+        ),
+        chosen.len() + 2,
+    );
+    let (finals, baselines) = rayon::join(
+        || {
+            try_parallel_map(&chosen, &|c: &Candidate| {
+                let e = evaluate_candidate(c, &data.classes, &train, &test);
+                ctx.advance();
+                Ok(e?)
+            })
+        },
+        || {
+            crate::protocols::recognition_probes::baseline_rows_beside(
+                ctx,
+                &data.classes,
+                &train,
+                &test,
+            )
+        },
+    );
+    let finals = finals?;
     let folds = validation_folds(&persons, SELECTION_FOLDS);
     for ((((arch, cands), selection), chosen), e) in
         grids.iter().zip(&selections).zip(&chosen).zip(&finals)
@@ -404,8 +424,7 @@ pub(super) fn cross_subject(
             "validation": selection.to_json(cands)}),
         );
     }
-    let (baselines, note, baseline_json) =
-        crate::protocols::recognition_probes::baseline_rows(ctx, &data.classes, &train, &test)?;
+    let (baselines, note, baseline_json) = baselines?;
     for b in baselines {
         let mut row = b;
         row.push(String::new());

@@ -322,6 +322,17 @@ pub fn measure_baselines(
         ),
         2,
     );
+    compute_baselines(ctx, classes, train, test)
+}
+
+/// [`measure_baselines`] as two units of the current stage (no stage of its own): to run beside other
+/// work of a protocol.
+pub fn compute_baselines(
+    ctx: &crate::protocols::Context,
+    classes: &[String],
+    train: &[&LabelledSequence],
+    test: &[&LabelledSequence],
+) -> Result<Baselines> {
     let (frame, seq) = frame_knn(classes, train, test, 1)?;
     ctx.advance();
     let (lin, alpha, scores) = sequence_linear(classes, train, test)?;
@@ -397,6 +408,16 @@ pub fn baseline_rows(
     test: &[&LabelledSequence],
 ) -> Result<(Vec<Vec<String>>, String, serde_json::Value)> {
     report_baselines(&measure_baselines(ctx, classes, train, test)?)
+}
+
+/// [`baseline_rows`] as two units of the current stage ([`compute_baselines`]).
+pub fn baseline_rows_beside(
+    ctx: &crate::protocols::Context,
+    classes: &[String],
+    train: &[&LabelledSequence],
+    test: &[&LabelledSequence],
+) -> Result<(Vec<Vec<String>>, String, serde_json::Value)> {
+    report_baselines(&compute_baselines(ctx, classes, train, test)?)
 }
 
 fn pct(v: f64) -> String {
