@@ -223,58 +223,54 @@ pub(super) fn grid_section(
     )
 }
 
+/// The last column of a candidate that successive halving stopped after the first fold.
+const STOPPED: &str =
+    "stopped after the first fold (not in the better half there; the scores are that fold's)";
+
 /// The candidates' validation table: per candidate its score with the chapter's readout, its best
 /// readout and that readout's scores, the chosen one marked.
 pub(super) fn grid_table(grid: &[Candidate], selection: Option<&Selection>) -> String {
     let chosen = selection.map_or(0, |s| s.candidate);
-    let rows: Vec<Vec<String>> = grid
-        .iter()
-        .enumerate()
-        .map(|(i, c)| {
-            let mut row = vec![c.name.clone()];
-            match selection.map(|s| &s.scores[i]) {
-                Some(sc) => {
-                    // The chapter's readout (the first), and the candidate's best readout.
-                    let best =
-                        (0..sc.len()).fold(
-                            0,
-                            |b, r| {
-                                if sc[r].f_frame > sc[b].f_frame {
-                                    r
-                                } else {
-                                    b
-                                }
-                            },
-                        );
-                    let (k, w) = c.readouts[best];
-                    row.extend([
-                        pct(sc[0].f_frame),
-                        format!("k {k}, w {w}"),
-                        pct(sc[best].f_frame),
-                        pct(sc[best].f_window),
-                        pct(sc[best].sequence_accuracy),
-                    ]);
+    let rows: Vec<Vec<String>> =
+        grid.iter()
+            .enumerate()
+            .map(|(i, c)| {
+                let mut row = vec![c.name.clone()];
+                match selection.map(|s| &s.scores[i]) {
+                    Some(sc) => {
+                        // The chapter's readout (the first), and the candidate's best readout.
+                        let best = (0..sc.len()).fold(0, |b, r| {
+                            if sc[r].f_frame > sc[b].f_frame {
+                                r
+                            } else {
+                                b
+                            }
+                        });
+                        let (k, w) = c.readouts[best];
+                        row.extend([
+                            pct(sc[0].f_frame),
+                            format!("k {k}, w {w}"),
+                            pct(sc[best].f_frame),
+                            pct(sc[best].f_window),
+                            pct(sc[best].sequence_accuracy),
+                        ]);
+                    }
+                    None => row.extend([
+                        "not tuned".into(),
+                        String::new(),
+                        String::new(),
+                        String::new(),
+                        String::new(),
+                    ]),
                 }
-                None => row.extend([
-                    "not tuned".into(),
-                    String::new(),
-                    String::new(),
-                    String::new(),
-                    String::new(),
-                ]),
-            }
-            row.push(match selection {
-                Some(_) if i == chosen => "chosen".into(),
-                Some(s) if s.stopped_early(i) => {
-                    "stopped after the first fold (not in the better half there; the scores are \
-                         that fold's)"
-                        .into()
-                }
-                _ => String::new(),
-            });
-            row
-        })
-        .collect();
+                row.push(match selection {
+                    Some(_) if i == chosen => "chosen".into(),
+                    Some(s) if s.stopped_early(i) => STOPPED.into(),
+                    _ => String::new(),
+                });
+                row
+            })
+            .collect();
     markdown_table(
         &[
             "candidate",
