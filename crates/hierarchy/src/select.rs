@@ -294,7 +294,10 @@ pub const READOUT_NEIGHBOURS: [usize; 4] = [1, 3, 5, 9];
 /// The frame windows w of the readout grid ([`ArchitectureConfig::frame_window`]): 1 frame,
 /// and about 1/3, 1, 2, 4 and 8 s at CAD-60's 15 fps. A longer window steadies the label over a long
 /// activity and makes it slower to follow a change of activity (the new label wins after about w/2
-/// frames); the model selection weighs the two on the training persons.
+/// frames); the model selection weighs the two on the training persons. The grid stops at 121 by design:
+/// on recordings of one activity each the validation F per frame keeps rising with the window (it would
+/// up to the whole recording), while a live label must follow a change of activity, which 121 frames do
+/// within about 4 s (measured in `docs/notes/cad60-new-person-exploration.md`, session 13).
 pub const FRAME_WINDOWS: [usize; 6] = [1, 5, 15, 31, 61, 121];
 
 /// The readouts scored for `config`: [`READOUT_NEIGHBOURS`] x [`FRAME_WINDOWS`] (quick: {1, 3} x {1, 5}),
