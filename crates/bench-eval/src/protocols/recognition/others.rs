@@ -321,10 +321,9 @@ pub(super) fn cross_subject(
         grids.push((arch, cands));
     }
     // Both architectures' selections share one pool of trainings (no core waits for A's last fold), by
-    // successive halving: only the better half of the candidates on the first fold go on (with four
-    // candidates an architecture it saves a third of the trainings, and the eight first-fold trainings
-    // fill both cores; the CAD-60 protocols, three candidates, run every fold: the cut's wait for the
-    // first fold would cost them about what it saves).
+    // successive halving, as the CAD-60 protocols choose: only the better half of the candidates on the
+    // first fold go on (with four candidates an architecture it saves a third of the trainings, and the
+    // eight first-fold trainings fill both cores).
     let selections = select_many(
         ctx,
         &grids

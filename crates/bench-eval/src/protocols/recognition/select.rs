@@ -29,6 +29,27 @@ impl SelectionProgress for Context {
     }
 }
 
+/// The CAD-60 protocols' choice among `grid` by leave-one-training-person-out with successive halving
+/// ([`Schedule::Halving`]: every candidate on the first fold, the better half on the others), as the
+/// cross-subject protocols choose; `cad60-locations` makes the same choice as `cad60-new-person` (and
+/// reuses its trainings from the memo).
+pub fn select_halving(
+    ctx: &Context,
+    grid: &[Candidate],
+    classes: &[String],
+    train: &[&LabelledSequence],
+) -> Result<Selection> {
+    let mut s = select_many(
+        ctx,
+        &[("", grid)],
+        classes,
+        train,
+        usize::MAX,
+        Schedule::Halving,
+    )?;
+    Ok(s.pop().expect("one selection a grid"))
+}
+
 /// The tuning grid for architecture A (or B): [`candidates`] of [`DEFAULT_GRID`] (quick: the preset
 /// alone); `SOM_RECOG_GRID` (`;`-separated specs) replaces it for exploration.
 pub fn grid(base: &ArchitectureConfig, quick: bool, seed: u64) -> Result<Vec<Candidate>> {
