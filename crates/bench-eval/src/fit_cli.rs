@@ -26,7 +26,7 @@ use serde::Serialize;
 use serde_json::json;
 
 use crate::protocols::recognition::{
-    base_a, base_b, candidate_sets, grid, prepare, select_many, subjects, validation_folds,
+    base_a, base_b, candidate_sets, grid, prepare, select_scheduled, subjects, validation_folds,
     Candidate, Encoding, LabelledSequence, Schedule,
 };
 use crate::protocols::{heartbeat, Context};
@@ -71,7 +71,7 @@ pub struct FitCmd {
     /// fold per subject (leave one subject out).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(2..))]
     pub max_folds: Option<u32>,
-    /// Successive halving (`hierarchy::select::Schedule::Halving`, as the cross-subject recognition
+    /// Successive halving (`hierarchy::select::Schedule::Halving`, as the recognition
     /// protocols choose): every candidate is trained on the first fold, and only the better half of them
     /// (rounded up) by macro F per frame there go on to the other folds. Saves trainings on large grids;
     /// by default every candidate runs every fold.
@@ -220,15 +220,14 @@ pub fn run_fit(cmd: &FitCmd) -> Result<FitSummary> {
         } else {
             Schedule::Full
         };
-        let mut s = select_many(
+        Ok::<_, anyhow::Error>(select_scheduled(
             &ctx,
-            &[("", candidates.as_slice())],
+            &candidates,
             &classes,
             &all,
             max_folds,
             schedule,
-        )?;
-        Ok::<_, anyhow::Error>(s.pop().expect("one selection a grid"))
+        )?)
     })?;
     let stopped: Vec<&str> = (0..candidates.len())
         .filter(|&c| selection.stopped_early(c))

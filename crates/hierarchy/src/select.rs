@@ -444,14 +444,19 @@ pub fn select_folds(
     train: &[&LabelledSequence],
     max_folds: usize,
 ) -> Result<Selection> {
-    let mut s = select_many(
-        progress,
-        &[("", grid)],
-        classes,
-        train,
-        max_folds,
-        Schedule::Full,
-    )?;
+    select_scheduled(progress, grid, classes, train, max_folds, Schedule::Full)
+}
+
+/// [`select_folds`] on a [`Schedule`]: [`select_many`] of one grid.
+pub fn select_scheduled(
+    progress: &dyn SelectionProgress,
+    grid: &[Candidate],
+    classes: &[String],
+    train: &[&LabelledSequence],
+    max_folds: usize,
+    schedule: Schedule,
+) -> Result<Selection> {
+    let mut s = select_many(progress, &[("", grid)], classes, train, max_folds, schedule)?;
     Ok(s.pop().expect("one selection a grid"))
 }
 

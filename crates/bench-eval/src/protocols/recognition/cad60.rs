@@ -63,7 +63,14 @@ pub(super) fn split_protocol(
         .filter(|s| !test_subjects.contains(&s.subject))
         .collect();
     let selection = if grid.len() > 1 || grid.iter().any(|c| c.readouts.len() > 1) {
-        Some(select_halving(ctx, grid, &data.classes, &train)?)
+        Some(select_scheduled(
+            ctx,
+            grid,
+            &data.classes,
+            &train,
+            usize::MAX,
+            Schedule::Halving,
+        )?)
     } else {
         None
     };
@@ -415,7 +422,14 @@ pub(super) fn new_person(
             .filter(|s| s.subject != test_subject)
             .collect();
         let selection = if grid.len() > 1 || std::env::var_os("SOM_RECOG_PROBES").is_none() {
-            Some(select_halving(ctx, &grid, &data.classes, &train)?)
+            Some(select_scheduled(
+                ctx,
+                &grid,
+                &data.classes,
+                &train,
+                usize::MAX,
+                Schedule::Halving,
+            )?)
         } else {
             None
         };

@@ -292,7 +292,14 @@ pub fn run_cad60_locations(ctx: &Context) -> Result<Outcome> {
         .filter(|s| s.subject != split_test)
         .collect();
     let selection = if grid.len() > 1 || grid.iter().any(|c| c.readouts.len() > 1) {
-        Some(select_halving(ctx, &grid, &data.classes, &chooser_train)?)
+        Some(select_scheduled(
+            ctx,
+            &grid,
+            &data.classes,
+            &chooser_train,
+            usize::MAX,
+            Schedule::Halving,
+        )?)
     } else {
         None
     };

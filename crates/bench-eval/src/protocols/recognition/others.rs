@@ -359,12 +359,8 @@ pub(super) fn cross_subject(
             })
         },
         || {
-            crate::protocols::recognition_probes::baseline_rows_beside(
-                ctx,
-                &data.classes,
-                &train,
-                &test,
-            )
+            use crate::protocols::recognition_probes::{compute_baselines, report_baselines};
+            report_baselines(&compute_baselines(ctx, &data.classes, &train, &test)?)
         },
     );
     let finals = finals?;

@@ -12,9 +12,10 @@ pub use hierarchy::config::variant::{
 /// Evaluation, candidates, readouts and the leave-one-training-person-out choice are the hierarchy's.
 pub use hierarchy::select::{
     candidate_sets, candidates, evaluate, evaluate_candidate, evaluate_candidate_readouts,
-    evaluate_readouts, readout_grid, select, select_folds, select_many, sliding_majority, subjects,
-    validation_folds, Candidate, Evaluation, LabelledSequence, Schedule, Selection,
-    SelectionProgress, Validation, DEFAULT_GRID, FRAME_WINDOWS, READOUT_NEIGHBOURS, WINDOW_FRAMES,
+    evaluate_readouts, readout_grid, select, select_folds, select_many, select_scheduled,
+    sliding_majority, subjects, validation_folds, Candidate, Evaluation, LabelledSequence,
+    Schedule, Selection, SelectionProgress, Validation, DEFAULT_GRID, FRAME_WINDOWS,
+    READOUT_NEIGHBOURS, WINDOW_FRAMES,
 };
 
 impl SelectionProgress for Context {
@@ -27,27 +28,6 @@ impl SelectionProgress for Context {
     fn advance(&self) {
         Context::advance(self);
     }
-}
-
-/// The CAD-60 protocols' choice among `grid` by leave-one-training-person-out with successive halving
-/// ([`Schedule::Halving`]: every candidate on the first fold, the better half on the others), as the
-/// cross-subject protocols choose; `cad60-locations` makes the same choice as `cad60-new-person` (and
-/// reuses its trainings from the memo).
-pub fn select_halving(
-    ctx: &Context,
-    grid: &[Candidate],
-    classes: &[String],
-    train: &[&LabelledSequence],
-) -> Result<Selection> {
-    let mut s = select_many(
-        ctx,
-        &[("", grid)],
-        classes,
-        train,
-        usize::MAX,
-        Schedule::Halving,
-    )?;
-    Ok(s.pop().expect("one selection a grid"))
 }
 
 /// The tuning grid for architecture A (or B): [`candidates`] of [`DEFAULT_GRID`] (quick: the preset

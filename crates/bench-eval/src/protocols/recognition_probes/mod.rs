@@ -410,16 +410,6 @@ pub fn baseline_rows(
     report_baselines(&measure_baselines(ctx, classes, train, test)?)
 }
 
-/// [`baseline_rows`] as two units of the current stage ([`compute_baselines`]).
-pub fn baseline_rows_beside(
-    ctx: &crate::protocols::Context,
-    classes: &[String],
-    train: &[&LabelledSequence],
-    test: &[&LabelledSequence],
-) -> Result<(Vec<Vec<String>>, String, serde_json::Value)> {
-    report_baselines(&compute_baselines(ctx, classes, train, test)?)
-}
-
 fn pct(v: f64) -> String {
     format!("{:.1}", 100.0 * v)
 }
