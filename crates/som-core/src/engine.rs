@@ -7,6 +7,7 @@
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
+use crate::bounds::StreamBounds;
 use crate::error::{check_matrix, check_row, DataError};
 use crate::gamma_gwr::ContextRule;
 use crate::graph::Graph;
@@ -40,12 +41,23 @@ pub(crate) struct Engine {
     scratch: Scratch,
 }
 
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default)]
 struct Scratch {
     query: Vec<f64>,
     next_context: Vec<f64>,
     touched: Vec<usize>,
     neighbors: Vec<usize>,
+    /// Lower bounds carried between training steps (`crate::bounds`).
+    bounds: StreamBounds,
+    /// The training scan without the bounds (for tests and benchmarks: the same result).
+    plain: bool,
+}
+
+/// Scratch space and caches: two engines are equal whatever their scratch holds.
+impl PartialEq for Scratch {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 impl Engine {
@@ -167,6 +179,54 @@ impl Engine {
         }
     }
 
+    /// The network's distance between two queries (or a query and a node's vectors): Euclidean for
+    /// K = 0, `sum_k alpha_k ||a_k - b_k||` otherwise (what the scan's distances are, up to rounding).
+    fn metric(&self, a: &[f64], b: &[f64]) -> f64 {
+        if self.depth == 0 {
+            kernel::distance(a, b)
+        } else {
+            a.chunks_exact(self.dim)
+                .zip(b.chunks_exact(self.dim))
+                .zip(&self.alphas)
+                .map(|((x, y), &alpha)| alpha * kernel::distance(x, y))
+                .sum()
+        }
+    }
+
+    /// [`Self::two_nearest`] for a training step, with the stream bounds (the same result).
+    fn two_nearest_training(&mut self, query: &[f64]) -> ((usize, f64), (usize, f64)) {
+        if self.scratch.plain || !self.scratch.bounds.begin_rest() {
+            self.scratch.bounds.forget();
+            return self.two_nearest(query);
+        }
+        let mut bounds = std::mem::take(&mut self.scratch.bounds);
+        let n = self.node_count();
+        let stride = self.stride();
+        bounds.start(
+            n,
+            query,
+            |a, b| self.metric(a, b),
+            |j| self.metric(query, &self.nodes[j * stride..(j + 1) * stride]),
+        );
+        let blocks = self.nodes.blocks(stride);
+        let found = if self.depth == 0 {
+            let ((b, db), (s, ds)) = kernel::scan_with(blocks, self.dim, query, None, &mut bounds);
+            ((b, db.sqrt()), (s, ds.sqrt()))
+        } else {
+            kernel::scan_with(blocks, self.dim, query, Some(&self.alphas), &mut bounds)
+        };
+        bounds.end_scan(n.div_ceil(kernel::LANES));
+        self.scratch.bounds = bounds;
+        found
+    }
+
+    /// Trains with the plain scan (`true`) or with the stream bounds (`false`, the default); the
+    /// network is the same either way.
+    #[cfg(test)]
+    pub fn set_plain_scan(&mut self, plain: bool) {
+        self.scratch.plain = plain;
+    }
+
     fn habituate(&mut self, j: usize, tau: f64, closed_tau: f64) {
         let kappa = self.params.kappa;
         match self.params.habituation {
@@ -199,7 +259,7 @@ impl Engine {
         self.scratch.query[..dim].copy_from_slice(x);
         self.scratch.query[dim..].copy_from_slice(&self.context);
         let query = std::mem::take(&mut self.scratch.query);
-        let ((b, d_b), (s, _)) = self.two_nearest(&query);
+        let ((b, d_b), (s, _)) = self.two_nearest_training(&query);
         self.scratch.query = query;
         let h_b = self.habituation[b];
         let quantization_error = if self.depth == 0 {
@@ -253,6 +313,8 @@ impl Engine {
             self.graph.disconnect(b, s);
             self.labels.add_node(label);
             self.peak_nodes = self.peak_nodes.max(self.node_count());
+            // Halfway between the BMU and the query: half the BMU's distance.
+            self.scratch.bounds.inserted(d_b / 2.0);
             inserted = Some(r);
         } else {
             let (tb, tn) = (
@@ -266,12 +328,16 @@ impl Engine {
                 } => (bmu_tau, neighbor_tau),
                 Habituation::Discrete => (1.0, 1.0),
             };
-            self.adapt(b, self.params.bmu_learning_rate * h_b);
+            let rate = self.params.bmu_learning_rate * h_b;
+            self.adapt(b, rate);
+            self.scratch.bounds.moved(b, rate);
             let mut neighbors = std::mem::take(&mut self.scratch.neighbors);
             neighbors.clear();
             neighbors.extend(self.graph.neighbors(b).iter().map(|e| e.0 as usize));
             for &n in &neighbors {
-                self.adapt(n, self.params.neighbor_learning_rate * self.habituation[n]);
+                let rate = self.params.neighbor_learning_rate * self.habituation[n];
+                self.adapt(n, rate);
+                self.scratch.bounds.moved(n, rate);
             }
             self.habituate(b, tb, cb);
             for &n in &neighbors {
@@ -306,6 +372,9 @@ impl Engine {
             }
             self.scratch.touched = touched;
         }
+        self.scratch
+            .bounds
+            .set_seeds(if remap.is_none() { Some((b, s)) } else { None });
         Step {
             bmu: b,
             second: s,
@@ -328,6 +397,7 @@ impl Engine {
         }
         let stride = self.stride();
         self.nodes.remove_nodes(stride, &remove);
+        self.scratch.bounds.removed(&remove);
         let keep = |v: &mut Vec<f64>| {
             let old = std::mem::take(v);
             *v = old
@@ -480,5 +550,136 @@ impl Engine {
 
     pub fn check_input(&self, x: &[f64]) -> Result<(), DataError> {
         check_row(0, x, self.dim)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    use super::*;
+    use crate::gamma_gwr::default_alphas;
+
+    /// Sequences of a slow random walk (the shape of skeleton frames in order), restarting far away at
+    /// each sequence's start; or, shuffled, the same rows in random order.
+    fn stream(
+        dim: usize,
+        sequences: usize,
+        frames: usize,
+        shuffled: bool,
+        seed: u64,
+    ) -> Vec<Vec<f64>> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut rows = Vec::new();
+        for _ in 0..sequences {
+            let mut x: Vec<f64> = (0..dim).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let mut v: Vec<f64> = vec![0.0; dim];
+            for _ in 0..frames {
+                for (xi, vi) in x.iter_mut().zip(v.iter_mut()) {
+                    *vi = 0.9 * *vi + 0.02 * rng.random_range(-1.0..1.0);
+                    *xi += *vi;
+                }
+                rows.push(x.clone());
+            }
+        }
+        if shuffled {
+            for i in (1..rows.len()).rev() {
+                let j = rng.random_range(0..=i);
+                rows.swap(i, j);
+            }
+        }
+        rows
+    }
+
+    fn engine(depth: usize, dim: usize, params: GwrParams, rows: &[Vec<f64>]) -> Engine {
+        let data = ndarray::Array2::from_shape_vec(
+            (rows.len(), dim),
+            rows.iter().flatten().copied().collect(),
+        )
+        .unwrap();
+        Engine::init(
+            params,
+            depth,
+            default_alphas(depth),
+            0.7,
+            ContextRule::GammaMemory,
+            data.view(),
+            &mut ChaCha8Rng::seed_from_u64(3),
+        )
+        .unwrap()
+    }
+
+    /// Trained step by step with and without the stream bounds, the two networks take the same steps
+    /// (ids and bits) and end equal, with insertions, removals, context resets and shuffled data; and on
+    /// data in order the bounds do skip most of the scan.
+    #[test]
+    fn the_stream_bounds_change_no_step() {
+        for depth in [0, 2] {
+            for shuffled in [false, true] {
+                for (max_edge_age, pruning) in [
+                    (200, Pruning::EveryStep),
+                    (2, Pruning::EveryStep),
+                    (3, Pruning::PerEpoch),
+                ] {
+                    let dim = 11;
+                    let rows = stream(
+                        dim,
+                        12,
+                        150,
+                        shuffled,
+                        depth as u64 * 10 + max_edge_age as u64,
+                    );
+                    let params = GwrParams::new(120)
+                        .activity_threshold(0.6)
+                        .max_edge_age(max_edge_age)
+                        .pruning(pruning);
+                    let mut fast = engine(depth, dim, params.clone(), &rows);
+                    let mut plain = engine(depth, dim, params, &rows);
+                    plain.set_plain_scan(true);
+                    let (mut removed, mut inserted) = (0, 0);
+                    for epoch in 0..3 {
+                        for (t, x) in rows.iter().enumerate() {
+                            if t % 150 == 0 {
+                                fast.reset_context();
+                                plain.reset_context();
+                            }
+                            let a = fast.step(x, Some((t / 150) as u32));
+                            let b = plain.step(x, Some((t / 150) as u32));
+                            let at = format!("K {depth} shuffled {shuffled} age {max_edge_age} epoch {epoch} step {t}");
+                            assert_eq!(
+                                (a.bmu, a.second, a.inserted, a.removed_nodes),
+                                (b.bmu, b.second, b.inserted, b.removed_nodes),
+                                "{at}"
+                            );
+                            assert_eq!(a.distance.to_bits(), b.distance.to_bits(), "{at}");
+                            removed += a.removed_nodes;
+                            inserted += usize::from(a.inserted.is_some());
+                        }
+                        assert_eq!(fast.end_epoch(), plain.end_epoch());
+                    }
+                    assert_eq!(fast.finish_training(), plain.finish_training());
+                    assert!(
+                        fast == plain,
+                        "K {depth} shuffled {shuffled} age {max_edge_age}: the networks differ"
+                    );
+                    assert!(inserted > 20, "the test grows the network ({inserted})");
+                    if max_edge_age == 2 {
+                        assert!(
+                            removed > 0,
+                            "the test removes nodes (K {depth} shuffled {shuffled})"
+                        );
+                    }
+                    let (blocks, computed) = fast.scratch.bounds.lifetime();
+                    let share = computed as f64 / blocks.max(1) as f64;
+                    if !shuffled {
+                        assert!(
+                            share < 0.6,
+                            "K {depth}: {computed} of {blocks} blocks computed"
+                        );
+                    }
+                }
+            }
+        }
     }
 }

@@ -71,25 +71,69 @@ impl Blocks {
     }
 }
 
+/// Lower bounds on the nodes' distances to the query, read and refreshed by the scans (the stream
+/// bounds of `crate::engine`): a block whose every node is bounded above the cut is not computed.
+///
+/// Distances here are in the network's metric: Euclidean for K = 0 (the square root of what the
+/// plain scan compares), `sum_k alpha_k ||q_k - node_k||` for K > 0. Skipping a block changes nothing
+/// when each of its nodes is sure to be farther than the second best the scan ends with: such a node
+/// is neither best nor second, and the scan over the other nodes, in the same order and with the
+/// same comparisons, keeps the same two (ties included).
+pub(crate) trait Bounds {
+    /// False for [`NoBounds`]: the scan is then exactly the plain one.
+    const ACTIVE: bool;
+    /// An upper bound (with its margin) on the second-nearest distance known before the scan;
+    /// infinity when none.
+    fn ceiling(&self) -> f64;
+    /// True when every node of the block starting at node `first` is sure to be farther than `cut`.
+    fn above(&self, first: usize, cut: f64) -> bool;
+    /// Lower bounds (the exact distances, or partial sums of them) of the block's nodes.
+    fn record(&mut self, first: usize, values: &[f64; LANES]);
+}
+
+/// The plain scan: nothing known, nothing recorded.
+pub(crate) struct NoBounds;
+
+impl Bounds for NoBounds {
+    const ACTIVE: bool = false;
+    #[inline(always)]
+    fn ceiling(&self) -> f64 {
+        f64::INFINITY
+    }
+    #[inline(always)]
+    fn above(&self, _first: usize, _cut: f64) -> bool {
+        false
+    }
+    #[inline(always)]
+    fn record(&mut self, _first: usize, _values: &[f64; LANES]) {}
+}
+
 /// The two-nearest scan of [`two_nearest_blocked`] (no `alphas`) or [`two_nearest_context_blocked`],
 /// run through pulp so that its body is compiled inside a function with the detected target features
 /// (AVX-512, AVX2 and FMA where present). A plain closure would not do: it is compiled on its own, for
 /// the baseline instruction set.
-pub(crate) struct Scan<'a> {
+pub(crate) struct Scan<'a, B: Bounds = NoBounds> {
     pub blocks: &'a Blocks,
     pub dim: usize,
     pub query: &'a [f64],
     pub alphas: Option<&'a [f64]>,
+    pub bounds: &'a mut B,
 }
 
-impl pulp::WithSimd for Scan<'_> {
+impl<B: Bounds> pulp::WithSimd for Scan<'_, B> {
     type Output = ((usize, f64), (usize, f64));
 
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
         match self.alphas {
-            None => two_nearest_blocked(self.blocks, self.query),
-            Some(alphas) => two_nearest_context_blocked(self.blocks, self.dim, alphas, self.query),
+            None => two_nearest_blocked_with(self.blocks, self.query, self.bounds),
+            Some(alphas) => two_nearest_context_blocked_with(
+                self.blocks,
+                self.dim,
+                alphas,
+                self.query,
+                self.bounds,
+            ),
         }
     }
 }
@@ -102,11 +146,24 @@ pub(crate) fn scan(
     query: &[f64],
     alphas: Option<&[f64]>,
 ) -> ((usize, f64), (usize, f64)) {
+    scan_with(blocks, dim, query, alphas, &mut NoBounds)
+}
+
+/// [`scan`] with lower bounds that let it skip blocks (the same result, bit for bit).
+#[inline]
+pub(crate) fn scan_with<B: Bounds>(
+    blocks: &Blocks,
+    dim: usize,
+    query: &[f64],
+    alphas: Option<&[f64]>,
+    bounds: &mut B,
+) -> ((usize, f64), (usize, f64)) {
     pulp::Arch::new().dispatch(Scan {
         blocks,
         dim,
         query,
         alphas,
+        bounds,
     })
 }
 
@@ -189,18 +246,38 @@ fn offer(
 
 /// The two nearest nodes to `x` by squared Euclidean distance, eight nodes at a time; bit-identical
 /// to [`two_nearest`] on the same rows. Ties go to the lowest id; second is best when only one node.
+#[cfg(test)]
 #[inline(always)]
 pub(crate) fn two_nearest_blocked(blocks: &Blocks, x: &[f64]) -> ((usize, f64), (usize, f64)) {
+    two_nearest_blocked_with(blocks, x, &mut NoBounds)
+}
+
+/// [`two_nearest_blocked`], skipping the blocks `bounds` puts beyond the second best (metric: the
+/// Euclidean distance, the square root of the values compared).
+#[inline(always)]
+pub(crate) fn two_nearest_blocked_with<B: Bounds>(
+    blocks: &Blocks,
+    x: &[f64],
+    bounds: &mut B,
+) -> ((usize, f64), (usize, f64)) {
     debug_assert_eq!(x.len(), blocks.stride);
     let mut best = (0usize, f64::INFINITY);
     let mut second = (0usize, f64::INFINITY);
     let width = blocks.stride * LANES;
+    let ceiling = bounds.ceiling();
     if width > 0 {
         for (bi, block) in blocks.values.chunks_exact(width).enumerate() {
+            let first = bi * LANES;
+            if B::ACTIVE && bounds.above(first, ceiling.min(second.1.sqrt())) {
+                continue;
+            }
             let d = block_squared(block, x);
+            if B::ACTIVE {
+                bounds.record(first, &d.map(f64::sqrt));
+            }
             // A block none of whose nodes beats the second best changes nothing.
             if any_below(&d, second.1) {
-                offer(&d, bi * LANES, blocks.len, &mut best, &mut second);
+                offer(&d, first, blocks.len, &mut best, &mut second);
             }
         }
     }
@@ -214,6 +291,7 @@ pub(crate) fn two_nearest_blocked(blocks: &Blocks, x: &[f64]) -> ((usize, f64), 
 /// time; bit-identical to [`two_nearest_context`]. A block is dropped as soon as none of its partial
 /// sums is below the second best: the remaining terms are non-negative and floating-point addition of
 /// non-negative terms never decreases, so no node that could win is dropped.
+#[cfg(test)]
 #[inline(always)]
 pub(crate) fn two_nearest_context_blocked(
     blocks: &Blocks,
@@ -221,12 +299,38 @@ pub(crate) fn two_nearest_context_blocked(
     alphas: &[f64],
     query: &[f64],
 ) -> ((usize, f64), (usize, f64)) {
+    two_nearest_context_blocked_with(blocks, dim, alphas, query, &mut NoBounds)
+}
+
+/// [`two_nearest_context_blocked`] with `bounds`: a block they put beyond the second best is skipped,
+/// and the partial sums are also dropped once none is below the bounds' ceiling (strictly above an
+/// upper bound of the second best: no such node is best or second). The partial sums of a dropped
+/// block are lower bounds of its nodes' distances, and are recorded as such.
+#[inline(always)]
+pub(crate) fn two_nearest_context_blocked_with<B: Bounds>(
+    blocks: &Blocks,
+    dim: usize,
+    alphas: &[f64],
+    query: &[f64],
+    bounds: &mut B,
+) -> ((usize, f64), (usize, f64)) {
     debug_assert_eq!(blocks.stride, dim * alphas.len());
     let mut best = (0usize, f64::INFINITY);
     let mut second = (0usize, f64::INFINITY);
     let width = blocks.stride * LANES;
+    let ceiling = bounds.ceiling();
     if width > 0 {
         'blocks: for (bi, block) in blocks.values.chunks_exact(width).enumerate() {
+            let first = bi * LANES;
+            let limit = if B::ACTIVE {
+                let limit = second.1.min(ceiling);
+                if bounds.above(first, limit) {
+                    continue;
+                }
+                limit
+            } else {
+                second.1
+            };
             let mut levels = block.chunks_exact(dim * LANES).zip(query.chunks_exact(dim));
             let mut total = [0.0f64; LANES];
             let Some((level, q)) = levels.next() else {
@@ -236,7 +340,8 @@ pub(crate) fn two_nearest_context_blocked(
             for (t, s) in total.iter_mut().zip(ss) {
                 *t = alphas[0] * s.sqrt();
             }
-            if !any_below(&total, second.1) {
+            if !any_below(&total, limit) {
+                bounds.record(first, &total);
                 continue;
             }
             for ((level, q), &alpha) in levels.zip(&alphas[1..]) {
@@ -244,11 +349,13 @@ pub(crate) fn two_nearest_context_blocked(
                 for (t, s) in total.iter_mut().zip(ss) {
                     *t += alpha * s.sqrt();
                 }
-                if !any_below(&total, second.1) {
+                if !any_below(&total, limit) {
+                    bounds.record(first, &total);
                     continue 'blocks;
                 }
             }
-            offer(&total, bi * LANES, blocks.len, &mut best, &mut second);
+            bounds.record(first, &total);
+            offer(&total, first, blocks.len, &mut best, &mut second);
         }
     }
     if second.1 == f64::INFINITY {

@@ -32,6 +32,7 @@
 #![warn(missing_docs)]
 
 mod batch;
+mod bounds;
 pub mod config;
 mod engine;
 pub mod error;
