@@ -90,6 +90,7 @@ impl AssessmentModel {
             trajectories: file.trajectories,
             enrolment: file.enrolment,
             contexts: Default::default(),
+            trajectory_index: Default::default(),
         };
         validate(&model).map_err(AssessError::Invalid)?;
         Ok(model)

@@ -20,6 +20,7 @@ impl AssessmentModel {
             });
         }
         self.trajectories.retain(|t| !t.enrolled);
+        self.trajectory_index = Default::default();
         let mut reps = Vec::new();
         for seq in sequences {
             let poses = features::encode::hip_relative(seq, self.params.scaling)?;
@@ -55,6 +56,7 @@ impl AssessmentModel {
                 enrolled: true,
             });
         }
+        self.trajectory_index = Default::default();
         self.enrolment = Some(Enrolment {
             person: person.to_string(),
             repetitions: k,

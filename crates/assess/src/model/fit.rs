@@ -463,19 +463,20 @@ impl AssessmentModel {
         }
         // A trajectory that cannot beat the best so far is left early (`dtw_within`: the smallest is the
         // same, bit for bit); those of a length near the repetition's are tried first, as the likely best.
+        // The frame distances to the trajectories' distinct rows are computed once for all of them
+        // (`RowIndex`: the same values).
         let frames = observed.len() / POSE_DIM;
-        let mut order: Vec<&Trajectory> = self.trajectories.iter().collect();
-        order.sort_by_key(|t| t.frames.abs_diff(frames));
+        let mut order: Vec<usize> = (0..self.trajectories.len()).collect();
+        order.sort_by_key(|&i| self.trajectories[i].frames.abs_diff(frames));
+        let [pose, baseline] = self.trajectory_index.get(&self.trajectories);
+        let (mut pose, mut baseline) = (pose.query(observed), baseline.query(observed));
         let mut best = (f64::INFINITY, f64::INFINITY);
-        for t in order {
-            let (d, db) = if t.enrolled {
-                let d = dtw_within(observed, &t.pose, POSE_DIM, best.0.max(best.1));
+        for i in order {
+            let (d, db) = if self.trajectories[i].enrolled {
+                let d = pose.dtw_within(i, best.0.max(best.1));
                 (d, d)
             } else {
-                (
-                    dtw_within(observed, &t.pose, POSE_DIM, best.0),
-                    dtw_within(observed, &t.baseline, POSE_DIM, best.1),
-                )
+                (pose.dtw_within(i, best.0), baseline.dtw_within(i, best.1))
             };
             best = (best.0.min(d), best.1.min(db));
         }
@@ -576,6 +577,7 @@ impl AssessmentModel {
             trajectories,
             enrolment: None,
             contexts: Default::default(),
+            trajectory_index: Default::default(),
         })
     }
 

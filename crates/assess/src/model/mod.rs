@@ -29,6 +29,8 @@
 //! own weight); the recursion therefore skips the nodes of the last `tabu` steps (1 by default; 0 is the
 //! literal rule), which makes each predicted step move on along the learned trajectory.
 
+use std::sync::OnceLock;
+
 use features::encode::{hip_relative_frame, torso_length, PoseScaling, POSE_DIM};
 use features::layout::Layout;
 use features::SkeletonSequence;
@@ -40,7 +42,7 @@ use crate::detect::{mistake_frames, peak_windowed, percentile};
 use crate::error::{AssessError, Result};
 use crate::normalise::Normaliser;
 use crate::params::{AssessParams, Detection, FeedbackInput, RepetitionScore};
-use crate::trajectory::{dtw, dtw_within, Trajectory};
+use crate::trajectory::{dtw, RowIndex, Trajectory};
 
 /// The number of joints of the common body.
 pub const JOINTS: usize = 13;
@@ -204,6 +206,31 @@ pub struct AssessmentModel {
     pub(crate) enrolment: Option<Enrolment>,
     /// The networks' contexts laid out for the scan of Eq. 12, built on first use.
     pub(crate) contexts: contexts::ContextIndex,
+    /// The trajectories' distinct rows, built on first use (reset when the trajectories change).
+    pub(crate) trajectory_index: TrajectoryIndex,
+}
+
+/// The [`RowIndex`] of the trajectories' poses (f_Omega) and of their baseline rows (f_b), built on first
+/// use. Equal whatever it holds, so that it never makes two models unequal.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct TrajectoryIndex(OnceLock<[RowIndex; 2]>);
+
+impl PartialEq for TrajectoryIndex {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl TrajectoryIndex {
+    /// The indexes of (pose, baseline) rows, path `i` being trajectory `i`.
+    pub(crate) fn get(&self, trajectories: &[Trajectory]) -> &[RowIndex; 2] {
+        self.0.get_or_init(|| {
+            [
+                RowIndex::build(POSE_DIM, trajectories.iter().map(|t| &t.pose[..])),
+                RowIndex::build(POSE_DIM, trajectories.iter().map(|t| &t.baseline[..])),
+            ]
+        })
+    }
 }
 
 /// Whom a model was enrolled for ([`AssessmentModel::enrol`]).
