@@ -22,11 +22,48 @@
 //! skipped nodes could not change it). The bounds carry a relative and an absolute margin of 1e-9, far
 //! above the rounding of the sums they come from.
 //!
+//! Frozen look-ups ([`crate::GrowingNetwork::infer`]) keep the same bounds in their state, for the
+//! network generation they were computed on ([`Generation`]); there only the query moves.
+//!
 //! Where the bounds do not pay (shuffled training data: consecutive inputs far apart), they switch
 //! themselves off for a while: checked every [`WINDOW`] scans, off for [`REST`] scans when fewer than
 //! one block in [`MIN_SKIP_SHARE`] was skipped. Either way the scan's result is the same.
 
+use std::sync::atomic::{AtomicU64, Ordering};
+
 use crate::kernel::{Bounds, LANES};
+
+/// The next [`Generation`].
+static NEXT_GENERATION: AtomicU64 = AtomicU64::new(1);
+
+/// A number naming one state of a network's nodes: fresh when a network is created or read, and on
+/// every change of its nodes; a copy shares it (its nodes are the same). Bounds kept for a look-up state
+/// hold only for the generation they were computed on. Equal to any other, so that it never makes two
+/// networks unequal.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Generation(u64);
+
+impl Generation {
+    pub fn fresh() -> Self {
+        Self(NEXT_GENERATION.fetch_add(1, Ordering::Relaxed))
+    }
+
+    pub fn get(self) -> u64 {
+        self.0
+    }
+}
+
+impl Default for Generation {
+    fn default() -> Self {
+        Self::fresh()
+    }
+}
+
+impl PartialEq for Generation {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
 
 /// Scans between two checks of whether the bounds pay.
 const WINDOW: u32 = 256;

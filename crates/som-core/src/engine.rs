@@ -7,7 +7,7 @@
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::bounds::StreamBounds;
+use crate::bounds::{Generation, StreamBounds};
 use crate::error::{check_matrix, check_row, DataError};
 use crate::gamma_gwr::ContextRule;
 use crate::graph::Graph;
@@ -39,6 +39,9 @@ pub(crate) struct Engine {
     pub steps: u64,
     #[serde(skip)]
     scratch: Scratch,
+    /// Names the nodes' current state (fresh on every change), for the look-up states' bounds.
+    #[serde(skip)]
+    generation: Generation,
 }
 
 #[derive(Debug, Clone, Default)]
@@ -133,6 +136,7 @@ impl Engine {
             peak_nodes: 2,
             steps: 0,
             scratch: Scratch::default(),
+            generation: Generation::fresh(),
         };
         engine.ensure_scratch();
         Ok(engine)
@@ -200,6 +204,35 @@ impl Engine {
             return self.two_nearest(query);
         }
         let mut bounds = std::mem::take(&mut self.scratch.bounds);
+        let found = self.scan_bounded(query, &mut bounds);
+        self.scratch.bounds = bounds;
+        found
+    }
+
+    /// [`Self::two_nearest`] of a frozen look-up on `state.query`, with the state's bounds when they
+    /// were kept for this network's current nodes (the same result).
+    fn two_nearest_inference(&self, state: &mut InferenceState) -> ((usize, f64), (usize, f64)) {
+        if state.generation != self.generation.get() {
+            state.bounds = StreamBounds::default();
+            state.generation = self.generation.get();
+        }
+        if self.scratch.plain || !state.bounds.begin_rest() {
+            state.bounds.forget();
+            return self.two_nearest(&state.query);
+        }
+        let mut bounds = std::mem::take(&mut state.bounds);
+        let found = self.scan_bounded(&state.query, &mut bounds);
+        bounds.set_seeds(Some((found.0 .0, found.1 .0)));
+        state.bounds = bounds;
+        found
+    }
+
+    /// The scan of `query` with `bounds` (started here and ended), distances in the network's metric.
+    fn scan_bounded(
+        &self,
+        query: &[f64],
+        bounds: &mut StreamBounds,
+    ) -> ((usize, f64), (usize, f64)) {
         let n = self.node_count();
         let stride = self.stride();
         bounds.start(
@@ -210,13 +243,12 @@ impl Engine {
         );
         let blocks = self.nodes.blocks(stride);
         let found = if self.depth == 0 {
-            let ((b, db), (s, ds)) = kernel::scan_with(blocks, self.dim, query, None, &mut bounds);
+            let ((b, db), (s, ds)) = kernel::scan_with(blocks, self.dim, query, None, bounds);
             ((b, db.sqrt()), (s, ds.sqrt()))
         } else {
-            kernel::scan_with(blocks, self.dim, query, Some(&self.alphas), &mut bounds)
+            kernel::scan_with(blocks, self.dim, query, Some(&self.alphas), bounds)
         };
         bounds.end_scan(n.div_ceil(kernel::LANES));
-        self.scratch.bounds = bounds;
         found
     }
 
@@ -254,6 +286,7 @@ impl Engine {
     /// One online update. `x` must be checked by the caller.
     pub fn step(&mut self, x: &[f64], label: Option<u32>) -> Step {
         self.ensure_scratch();
+        self.generation = Generation::fresh();
         let dim = self.dim;
         let stride = self.stride();
         self.scratch.query[..dim].copy_from_slice(x);
@@ -397,6 +430,7 @@ impl Engine {
         }
         let stride = self.stride();
         self.nodes.remove_nodes(stride, &remove);
+        self.generation = Generation::fresh();
         self.scratch.bounds.removed(&remove);
         let keep = |v: &mut Vec<f64>| {
             let old = std::mem::take(v);
@@ -450,6 +484,8 @@ impl Engine {
         InferenceState {
             context: vec![0.0; self.depth * self.dim],
             query: vec![0.0; self.stride()],
+            bounds: StreamBounds::default(),
+            generation: 0,
         }
     }
 
@@ -462,7 +498,7 @@ impl Engine {
         }
         state.query[..dim].copy_from_slice(x);
         state.query[dim..].copy_from_slice(&state.context);
-        let ((b, d_b), _) = self.two_nearest(&state.query);
+        let ((b, d_b), _) = self.two_nearest_inference(state);
         let quantization_error = if self.depth == 0 {
             d_b
         } else {
@@ -680,6 +716,78 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    /// Frozen look-ups with the state's bounds find what the plain scan finds (ids, bits and the carried
+    /// context), on data in order and shuffled, across context resets, and when the state moves to a
+    /// network that changed or to another network.
+    #[test]
+    fn look_ups_with_bounds_find_what_the_plain_scan_finds() {
+        for depth in [0, 2] {
+            let dim = 9;
+            let rows = stream(dim, 8, 120, false, 40 + depth as u64);
+            let mut net = engine(
+                depth,
+                dim,
+                GwrParams::new(200).activity_threshold(0.7),
+                &rows,
+            );
+            for (t, x) in rows.iter().enumerate() {
+                if t % 120 == 0 {
+                    net.reset_context();
+                }
+                net.step(x, None);
+            }
+            let mut plain = net.clone();
+            plain.set_plain_scan(true);
+            // Another network of the same size (grown to the same cap on other data, no pruning).
+            let data = stream(dim, 8, 120, true, 90 + depth as u64);
+            let cap = net.node_count();
+            let params = GwrParams::new(cap)
+                .activity_threshold(0.9)
+                .pruning(Pruning::PerEpoch);
+            let mut other = engine(depth, dim, params, &data);
+            for x in data.iter().cycle().take(5000) {
+                other.step(x, None);
+            }
+            assert_eq!(other.node_count(), net.node_count());
+            let mut plain_other = other.clone();
+            plain_other.set_plain_scan(true);
+            for shuffled in [false, true] {
+                let queries = stream(dim, 4, 200, shuffled, 7 + depth as u64);
+                let (mut s, mut p) = (net.new_state(), plain.new_state());
+                for (t, x) in queries.iter().enumerate() {
+                    if t % 200 == 0 {
+                        s.reset();
+                        p.reset();
+                    }
+                    // Part-way through a sequence the state moves to the other network (the plain one with it).
+                    let (a, b) = if t >= 410 {
+                        (
+                            other.infer(&mut s, x).unwrap(),
+                            plain_other.infer(&mut p, x).unwrap(),
+                        )
+                    } else {
+                        (
+                            net.infer(&mut s, x).unwrap(),
+                            plain.infer(&mut p, x).unwrap(),
+                        )
+                    };
+                    assert_eq!(a.node, b.node, "K {depth} shuffled {shuffled} frame {t}");
+                    assert_eq!(a.distance.to_bits(), b.distance.to_bits());
+                    assert_eq!(s.context, p.context);
+                }
+            }
+            let mut s = net.new_state();
+            for x in &rows[..300] {
+                net.infer(&mut s, x).unwrap();
+            }
+            let (blocks, computed) = s.bounds.lifetime();
+            assert!(
+                computed * 2 < blocks,
+                "K {depth}: {computed} of {blocks} blocks computed"
+            );
         }
     }
 }

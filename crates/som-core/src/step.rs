@@ -59,6 +59,9 @@ pub struct Bmu {
 pub struct InferenceState {
     pub(crate) context: Vec<f64>,
     pub(crate) query: Vec<f64>,
+    /// Lower bounds carried between look-ups (`crate::bounds`), for the network generation named.
+    pub(crate) bounds: crate::bounds::StreamBounds,
+    pub(crate) generation: u64,
 }
 
 impl InferenceState {
