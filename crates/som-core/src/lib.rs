@@ -13,6 +13,10 @@
 //!   `rand_chacha::ChaCha8Rng`). The networks hold no RNG, so a saved model continues exactly.
 //! - **Errors**: bad input gets a typed [`DataError`] (dimension, NaN, empty), never a panic.
 //! - **Results** never depend on thread count or hash order: scans run in a fixed order.
+//! - **Speed**: the BMU scan reads eight nodes at a time (the same bits on every instruction set), and
+//!   data in temporal order skip most of it: lower bounds on each node's distance, carried from one
+//!   step or look-up to the next by the triangle inequality, leave unread the nodes that cannot be
+//!   best or second (`bounds.rs`; the same result, bit for bit, as the plain scan).
 //!
 //! ```
 //! use ndarray::array;
