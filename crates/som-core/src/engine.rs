@@ -14,6 +14,7 @@ use crate::graph::Graph;
 use crate::gwr::{EdgeAging, GwrParams, Habituation, Init, Pruning};
 use crate::kernel;
 use crate::labels::LabelStore;
+use crate::pivots::PivotBounds;
 use crate::step::{Bmu, InferenceState, Removal, Step};
 use crate::store::NodeStore;
 
@@ -52,6 +53,8 @@ struct Scratch {
     neighbors: Vec<usize>,
     /// Lower bounds carried between training steps (`crate::bounds`).
     bounds: StreamBounds,
+    /// Lower bounds from fixed pivots, for training data in any order (`crate::pivots`, K = 0).
+    pivots: PivotBounds,
     /// The training scan without the bounds (for tests and benchmarks: the same result).
     plain: bool,
 }
@@ -199,8 +202,18 @@ impl Engine {
 
     /// [`Self::two_nearest`] for a training step, with the stream bounds (the same result).
     fn two_nearest_training(&mut self, query: &[f64]) -> ((usize, f64), (usize, f64)) {
-        if self.scratch.plain || !self.scratch.bounds.begin_rest() {
+        if self.scratch.plain {
+            return self.two_nearest(query);
+        }
+        if !self.scratch.bounds.begin_rest() {
             self.scratch.bounds.forget();
+            if self.depth == 0 {
+                if let Some(((b, db), (s, ds))) =
+                    self.scratch.pivots.scan(&self.nodes, self.dim, query)
+                {
+                    return ((b, db.sqrt()), (s, ds.sqrt()));
+                }
+            }
             return self.two_nearest(query);
         }
         let mut bounds = std::mem::take(&mut self.scratch.bounds);
@@ -348,6 +361,11 @@ impl Engine {
             self.peak_nodes = self.peak_nodes.max(self.node_count());
             // Halfway between the BMU and the query: half the BMU's distance.
             self.scratch.bounds.inserted(d_b / 2.0);
+            if self.depth == 0 {
+                self.scratch
+                    .pivots
+                    .inserted(&self.nodes[r * stride..(r + 1) * stride]);
+            }
             inserted = Some(r);
         } else {
             let (tb, tn) = (
@@ -364,6 +382,11 @@ impl Engine {
             let rate = self.params.bmu_learning_rate * h_b;
             self.adapt(b, rate);
             self.scratch.bounds.moved(b, rate);
+            if self.depth == 0 {
+                self.scratch
+                    .pivots
+                    .moved(b, &self.nodes[b * stride..(b + 1) * stride]);
+            }
             let mut neighbors = std::mem::take(&mut self.scratch.neighbors);
             neighbors.clear();
             neighbors.extend(self.graph.neighbors(b).iter().map(|e| e.0 as usize));
@@ -371,6 +394,11 @@ impl Engine {
                 let rate = self.params.neighbor_learning_rate * self.habituation[n];
                 self.adapt(n, rate);
                 self.scratch.bounds.moved(n, rate);
+                if self.depth == 0 {
+                    self.scratch
+                        .pivots
+                        .moved(n, &self.nodes[n * stride..(n + 1) * stride]);
+                }
             }
             self.habituate(b, tb, cb);
             for &n in &neighbors {
@@ -432,6 +460,7 @@ impl Engine {
         self.nodes.remove_nodes(stride, &remove);
         self.generation = Generation::fresh();
         self.scratch.bounds.removed(&remove);
+        self.scratch.pivots.removed(&remove);
         let keep = |v: &mut Vec<f64>| {
             let old = std::mem::take(v);
             *v = old
@@ -713,6 +742,12 @@ mod tests {
                             share < 0.6,
                             "K {depth}: {computed} of {blocks} blocks computed"
                         );
+                    } else if depth == 0 {
+                        let (seen, read) = fast.scratch.pivots.lifetime();
+                        assert!(
+                            seen > 0 && read * 2 < seen,
+                            "shuffled: the pivots read {read} of {seen} nodes"
+                        );
                     }
                 }
             }
@@ -789,5 +824,34 @@ mod tests {
                 "K {depth}: {computed} of {blocks} blocks computed"
             );
         }
+    }
+
+    /// Shuffled training at 96 values a node (where the pivot bounds engage and pay): the same steps
+    /// and the same network as the plain scan, with most nodes left unread.
+    #[test]
+    fn the_pivot_bounds_change_no_step() {
+        let dim = 96;
+        let rows = stream(dim, 10, 120, true, 5);
+        let params = GwrParams::new(150).activity_threshold(0.5).max_edge_age(40);
+        let mut fast = engine(0, dim, params.clone(), &rows);
+        let mut plain = engine(0, dim, params, &rows);
+        plain.set_plain_scan(true);
+        for (t, x) in rows.iter().cycle().take(3 * rows.len()).enumerate() {
+            let a = fast.step(x, None);
+            let b = plain.step(x, None);
+            assert_eq!(
+                (a.bmu, a.second, a.inserted, a.removed_nodes),
+                (b.bmu, b.second, b.inserted, b.removed_nodes),
+                "step {t}"
+            );
+            assert_eq!(a.distance.to_bits(), b.distance.to_bits(), "step {t}");
+        }
+        assert!(fast == plain, "the networks differ");
+        let (seen, read) = fast.scratch.pivots.lifetime();
+        assert!(fast.node_count() > 60, "{} nodes", fast.node_count());
+        assert!(
+            seen > 0 && read * 3 < seen,
+            "the pivots read {read} of {seen} nodes"
+        );
     }
 }

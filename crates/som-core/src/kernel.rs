@@ -387,7 +387,6 @@ pub(crate) fn squared_distance(a: &[f64], b: &[f64]) -> f64 {
     ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7])) + tail
 }
 
-#[cfg(test)]
 /// [`squared_distance`], or None as soon as a partial sum reaches `limit` (checked after every 16
 /// values). The partial sum combines the same accumulators the full sum does, and every term is
 /// non-negative, so a None means the full result would be `>= limit` too; a Some is bit-identical to

@@ -16,7 +16,8 @@
 //! - **Speed**: the BMU scan reads eight nodes at a time (the same bits on every instruction set), and
 //!   data in temporal order skip most of it: lower bounds on each node's distance, carried from one
 //!   step or look-up to the next by the triangle inequality, leave unread the nodes that cannot be
-//!   best or second (`bounds.rs`; the same result, bit for bit, as the plain scan).
+//!   best or second (`bounds.rs`); data in any order (shuffled) get bounds from a few fixed pivots
+//!   instead (`pivots.rs`, K = 0). Either way the result is the plain scan's, bit for bit.
 //!
 //! ```
 //! use ndarray::array;
@@ -48,6 +49,7 @@ mod kernel;
 pub mod labels;
 pub mod network;
 pub mod persist;
+mod pivots;
 pub mod snapshot;
 pub mod step;
 mod store;
