@@ -172,17 +172,8 @@ fn dtw_blocked(a: &[f64], b: &[f64], dim: usize, bound: f64) -> f64 {
             cols_all,
         }
     });
-    let blocks = m.div_ceil(LANES);
-    // Value d of row j of b at (j / LANES) * dim * LANES + d * LANES + j % LANES (padding rows are zeros,
-    // computed and ignored).
-    let mut bt = vec![0.0; blocks * dim * LANES];
-    for (j, row) in b.chunks_exact(dim).enumerate() {
-        let base = (j / LANES) * dim * LANES + j % LANES;
-        for (d, &v) in row.iter().enumerate() {
-            bt[base + d * LANES] = v;
-        }
-    }
-    let mut dist = vec![0.0; blocks * LANES];
+    let bt = block_rows(b, dim);
+    let mut dist = vec![0.0; m.div_ceil(LANES) * LANES];
     dtw_core(
         n,
         m,
@@ -191,6 +182,24 @@ fn dtw_blocked(a: &[f64], b: &[f64], dim: usize, bound: f64) -> f64 {
         |i, dist| block_distances(&a[i * dim..(i + 1) * dim], &bt, dim, dist),
         &mut dist,
     )
+}
+
+/// `rows` (`dim` values a row) in blocks of [`LANES`] rows, value-major inside a block: value `d` of row
+/// `j` at `(j / LANES) * dim * LANES + d * LANES + j % LANES`; padding rows are zeros (computed and
+/// ignored by the scans).
+fn block_rows(rows: &[f64], dim: usize) -> Vec<f64> {
+    if dim == 0 {
+        return Vec::new();
+    }
+    let n = rows.len() / dim;
+    let mut bt = vec![0.0; n.div_ceil(LANES) * dim * LANES];
+    for (j, row) in rows.chunks_exact(dim).enumerate() {
+        let base = (j / LANES) * dim * LANES + j % LANES;
+        for (d, &v) in row.iter().enumerate() {
+            bt[base + d * LANES] = v;
+        }
+    }
+    bt
 }
 
 /// The distances of `row` to every row of the blocked rows `bt` ([`LANES`] rows a block, value-major),
@@ -316,13 +325,7 @@ impl RowIndex {
             indexed.push(IndexedPath { ids, lo, hi });
         }
         let distinct = rows.len().checked_div(dim).unwrap_or(0);
-        let mut blocked = vec![0.0; distinct.div_ceil(LANES) * dim * LANES];
-        for (u, row) in rows.chunks_exact(dim.max(1)).enumerate() {
-            let base = (u / LANES) * dim * LANES + u % LANES;
-            for (d, &v) in row.iter().enumerate() {
-                blocked[base + d * LANES] = v;
-            }
-        }
+        let blocked = block_rows(&rows, dim);
         Self {
             dim,
             distinct,
