@@ -287,13 +287,22 @@ impl Engine {
         }
     }
 
+    /// Moves node `j` towards the query by `rate`, and keeps the scan's bounds in step (the one place
+    /// a node moves).
     fn adapt(&mut self, j: usize, rate: f64) {
         let query = &self.scratch.query;
-        self.nodes.update_row(j, self.stride(), |node| {
+        let stride = self.stride();
+        self.nodes.update_row(j, stride, |node| {
             for (v, q) in node.iter_mut().zip(query) {
                 *v += rate * (q - *v);
             }
         });
+        self.scratch.bounds.moved(j, rate);
+        if self.depth == 0 {
+            self.scratch
+                .pivots
+                .moved(j, &self.nodes[j * stride..(j + 1) * stride]);
+        }
     }
 
     /// One online update. `x` must be checked by the caller.
@@ -379,26 +388,12 @@ impl Engine {
                 } => (bmu_tau, neighbor_tau),
                 Habituation::Discrete => (1.0, 1.0),
             };
-            let rate = self.params.bmu_learning_rate * h_b;
-            self.adapt(b, rate);
-            self.scratch.bounds.moved(b, rate);
-            if self.depth == 0 {
-                self.scratch
-                    .pivots
-                    .moved(b, &self.nodes[b * stride..(b + 1) * stride]);
-            }
+            self.adapt(b, self.params.bmu_learning_rate * h_b);
             let mut neighbors = std::mem::take(&mut self.scratch.neighbors);
             neighbors.clear();
             neighbors.extend(self.graph.neighbors(b).iter().map(|e| e.0 as usize));
             for &n in &neighbors {
-                let rate = self.params.neighbor_learning_rate * self.habituation[n];
-                self.adapt(n, rate);
-                self.scratch.bounds.moved(n, rate);
-                if self.depth == 0 {
-                    self.scratch
-                        .pivots
-                        .moved(n, &self.nodes[n * stride..(n + 1) * stride]);
-                }
+                self.adapt(n, self.params.neighbor_learning_rate * self.habituation[n]);
             }
             self.habituate(b, tb, cb);
             for &n in &neighbors {

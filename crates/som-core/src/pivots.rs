@@ -25,7 +25,7 @@ const REST: u32 = 4096;
 /// Relative and absolute margin of a bound over the cut.
 const MARGIN: f64 = 1e-9;
 
-/// The pivot bounds of one network (a cache beside the engine: never serialized, equal to any other).
+/// The pivot bounds of one network (a cache in the engine's scratch: never serialized).
 #[derive(Debug, Clone, Default)]
 pub(crate) struct PivotBounds {
     /// The pivots, `PIVOTS x dim` (fewer while they are being chosen).
@@ -46,12 +46,6 @@ pub(crate) struct PivotBounds {
     /// Nodes seen and read since the start (for tests).
     #[cfg(test)]
     lifetime: (u64, u64),
-}
-
-impl PartialEq for PivotBounds {
-    fn eq(&self, _: &Self) -> bool {
-        true
-    }
 }
 
 impl PivotBounds {
