@@ -86,6 +86,18 @@ pub enum ConfigError {
         /// The bound.
         max: usize,
     },
+    /// A window's stride must be >= 1 and its span at most the bound.
+    #[error("layer '{layer}': stride {stride} with window {window} (at least 1, and (window - 1) x stride + 1 at most {max} frames)")]
+    Stride {
+        /// The layer.
+        layer: String,
+        /// The stride.
+        stride: usize,
+        /// The window.
+        window: usize,
+        /// The bound on the span.
+        max: usize,
+    },
     /// epochs must be >= 1.
     #[error("layer '{layer}': epochs must be >= 1, got {value}")]
     Epochs {

@@ -120,8 +120,8 @@ pub mod stream;
 pub mod vote;
 
 pub use config::{
-    ArchitectureConfig, Input, Labelling, LayerConfig, Normalization, Pool, SequenceVote,
-    MAX_FRAME_WINDOW, MAX_READOUT_NEIGHBOURS, MAX_WINDOW,
+    ArchitectureConfig, Input, Labelling, LayerConfig, MotionEncoding, Normalization, Pool,
+    SequenceVote, MAX_FRAME_WINDOW, MAX_SPAN, MAX_READOUT_NEIGHBOURS, MAX_WINDOW,
 };
 pub use error::{ConfigError, DataError, HierarchyError, Result, SnapshotError};
 pub use labels::LabelTable;

@@ -745,12 +745,17 @@ pub fn longest_first<J: Sync, T: Send>(
 /// the per-layer probes then showed the motion stream carrying almost nothing (min-max scaling let
 /// tracking glitches set its range; one-frame differences are mostly jitter), so rounds 6-7 added
 /// percentile scaling (`robust`), motion over 5 frames (`lag5`), summed histograms for the sequence label
-/// (`hist`) and a lower STS weight on the motion inputs (`mw=0.5`). The default grid keeps the round-5
-/// choice and the two best of rounds 6-7, so the protocol chooses among them itself.
+/// (`hist`) and a lower STS weight on the motion inputs (`mw=0.5`). Round 8 (session 15) replaced the
+/// motion's differences by one speed per joint (`speed`: a frame 5-NN on the training persons gains 3-4
+/// points of F from joint speeds beside the pose, while the raw differences cost it; the hierarchy
+/// gains 1.8 points of validation F and 4 of sequence accuracy), and tried strided windows (`strideX`,
+/// no gain). The default grid keeps the choice of rounds 6-7 (every protocol chose it) and the two best
+/// of round 8, so the protocol chooses among them itself; the round-5 candidate (stopped after the first
+/// fold in every protocol) and `mw=0.5` (never chosen) left it.
 pub const DEFAULT_GRID: &[&str] = &[
-    "torso+online+mirror+cap2+d0.8",
     "torso+online+mirror+cap2+d0.8+robust+lag5+hist",
-    "torso+online+mirror+cap2+d0.8+robust+lag5+hist+mw=0.5",
+    "torso+online+mirror+cap2+d0.8+robust+lag5+hist+speed",
+    "torso+online+mirror+cap2+d0.8+robust+lag5+hist+speed+mw=2",
 ];
 
 /// The candidates of a grid for architecture A (or B): the preset `base` (layer 1 trained on every 4th

@@ -94,8 +94,14 @@ impl Hierarchy {
         file.pose_scaler
             .validate(file.pose_dim)
             .map_err(|m| invalid(format!("pose {m}")))?;
+        let motion_dim = file.config.motion.dim(file.pose_dim).ok_or_else(|| {
+            invalid(format!(
+                "motion \"speed\" with a pose of {} values (not a multiple of 3)",
+                file.pose_dim
+            ))
+        })?;
         file.motion_scaler
-            .validate(file.pose_dim)
+            .validate(motion_dim)
             .map_err(|m| invalid(format!("motion {m}")))?;
         let order = file.config.order()?;
         let resolved = resolve(&file.config, file.pose_dim)?;
@@ -142,6 +148,7 @@ impl Hierarchy {
                 weights: crate::model::layer_weights(lc),
                 sources,
                 window: lc.window,
+                stride: lc.stride,
                 pool: lc.pool,
                 network,
                 frame_dim,

@@ -58,6 +58,10 @@ pub struct Stream<'m> {
     pose_capacity: usize,
     motion_ring: Vec<f64>,
     motion_capacity: usize,
+    /// The motion's width ([`Hierarchy::motion_dim`]).
+    motion_dim: usize,
+    /// One frame's raw motion before scaling (only the speed encoding uses it).
+    motion_raw: Vec<f64>,
     node_rings: Vec<Vec<usize>>,
     states: Vec<InferenceState>,
     inputs: Vec<Vec<f64>>,
@@ -82,11 +86,13 @@ impl<'m> Stream<'m> {
         let mut motion_capacity = 1;
         let mut layer_capacity = vec![1usize; layers.len()];
         for l in layers {
+            // The frames a window spans: (q - 1) s + 1.
+            let span = (l.window - 1) * l.stride + 1;
             for s in &l.sources {
                 match *s {
-                    Source::Pose => pose_capacity = pose_capacity.max(l.window),
-                    Source::Motion => motion_capacity = motion_capacity.max(l.window),
-                    Source::Layer(i) => layer_capacity[i] = layer_capacity[i].max(l.window),
+                    Source::Pose => pose_capacity = pose_capacity.max(span),
+                    Source::Motion => motion_capacity = motion_capacity.max(span),
+                    Source::Layer(i) => layer_capacity[i] = layer_capacity[i].max(span),
                 }
             }
         }
@@ -97,8 +103,10 @@ impl<'m> Stream<'m> {
             lag: model.config.motion_lag.max(1),
             pose_ring: vec![0.0; pose_capacity * d],
             pose_capacity,
-            motion_ring: vec![0.0; motion_capacity * d],
+            motion_ring: vec![0.0; motion_capacity * model.motion_dim()],
             motion_capacity,
+            motion_dim: model.motion_dim(),
+            motion_raw: vec![0.0; model.motion_dim()],
             node_rings: layer_capacity.iter().map(|&c| vec![0; c]).collect(),
             states: layers.iter().map(|l| l.network.new_state()).collect(),
             inputs: layers.iter().map(|l| vec![0.0; l.input_dim]).collect(),
@@ -143,6 +151,7 @@ impl<'m> Stream<'m> {
         self.raw_ring.capacity()
             + self.pose_ring.capacity()
             + self.motion_ring.capacity()
+            + self.motion_raw.capacity()
             + self.node_rings.iter().map(Vec::capacity).sum::<usize>()
             + self.inputs.iter().map(Vec::capacity).sum::<usize>()
             + self.states.iter().map(|s| s.context().len()).sum::<usize>()
@@ -192,12 +201,19 @@ impl<'m> Stream<'m> {
         // t - lag sits in the slot frame t is about to take.
         let raw_slot = if t >= self.lag { (t % self.lag) * d } else { 0 };
         if t > 0 {
-            let slot = (t % self.motion_capacity) * d;
-            model.motion_scaler.apply_difference(
-                pose,
-                &self.raw_ring[raw_slot..raw_slot + d],
-                &mut self.motion_ring[slot..slot + d],
-            );
+            let md = self.motion_dim;
+            let slot = (t % self.motion_capacity) * md;
+            let prev = &self.raw_ring[raw_slot..raw_slot + d];
+            let out = &mut self.motion_ring[slot..slot + md];
+            match model.config.motion {
+                crate::MotionEncoding::Difference => {
+                    model.motion_scaler.apply_difference(pose, prev, out)
+                }
+                m => {
+                    m.encode(pose, prev, &mut self.motion_raw);
+                    model.motion_scaler.apply(&self.motion_raw, out);
+                }
+            }
         }
         let own = (t % self.lag) * d;
         self.raw_ring[own..own + d].copy_from_slice(pose);
@@ -209,14 +225,14 @@ impl<'m> Stream<'m> {
                 continue;
             }
             let (pose_ring, pc) = (&self.pose_ring, self.pose_capacity);
-            let (motion_ring, mc) = (&self.motion_ring, self.motion_capacity);
+            let (motion_ring, mc, md) = (&self.motion_ring, self.motion_capacity, self.motion_dim);
             let node_rings = &self.node_rings;
             assemble(
                 layer,
                 t,
                 |s, f| match s {
                     Source::Pose => &pose_ring[(f % pc) * d..(f % pc) * d + d],
-                    Source::Motion => &motion_ring[(f % mc) * d..(f % mc) * d + d],
+                    Source::Motion => &motion_ring[(f % mc) * md..(f % mc) * md + md],
                     Source::Layer(j) => {
                         let ring = &node_rings[j];
                         layers[j].network.weight(ring[f % ring.len()])

@@ -14,10 +14,12 @@
 //! frame_window = 1             # a frame's label: argmax of the summed label histograms of the last n ready frames, default 1
 //! readout_neighbours = 1       # a frame's histogram: the k nearest top nodes, weighted by 1/distance, default 1
 //! torso_scaling = false        # divide each 39-value frame by its torso length before anything, default false
+//! motion = "difference"        # difference (default, the chapter's M_t) | speed: one |P_t - P_(t-lag)| per joint
 //!
 //! [layers.pose1]               # one table per layer; the name is free except "pose" and "motion"
 //! inputs = ["pose"]            # sources ("pose", "motion") or layer names; `input = "pose"` also works
 //! window = 1                   # q consecutive input vectors per sample, default 1
+//! stride = 1                   # frames between two vectors of the window (a dilation), default 1
 //! pool = "concat"              # concat (default) | max | mean: how the q vectors of the window combine
 //! epochs = 1                   # training epochs of this layer, default 1
 //! subsample = 1                # train on every n-th input row, default 1 (gamma-gwr: must be 1)
@@ -56,6 +58,9 @@ use crate::error::ConfigError;
 /// The largest window accepted.
 pub const MAX_WINDOW: usize = 64;
 
+/// The most frames a layer's window may span, (q - 1) s + 1 (window q, stride s).
+pub const MAX_SPAN: usize = 1024;
+
 /// Per-dimension scaling fitted on the training data.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -76,6 +81,48 @@ pub enum Normalization {
     TotalSpread,
     /// No scaling.
     None,
+}
+
+/// What the motion stream carries.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MotionEncoding {
+    /// `M_t = P_t - P_{t-lag}`, one difference per pose value (the chapter's motion; default).
+    #[default]
+    Difference,
+    /// One speed per joint: the length `|P_t - P_{t-lag}|` of each joint's (x, y, z) difference, so a
+    /// 39-value pose gives 13 values (the pose width must be a multiple of 3). Not in the chapter (a
+    /// departure, chosen by validation in the protocols): how fast each joint moves, not where to;
+    /// a direction of a few millimetres per frame is mostly tracking jitter, its length much less so.
+    Speed,
+}
+
+impl MotionEncoding {
+    /// The motion's width for poses of `pose_dim` values (None: this encoding cannot read them).
+    pub fn dim(self, pose_dim: usize) -> Option<usize> {
+        match self {
+            MotionEncoding::Difference => Some(pose_dim),
+            MotionEncoding::Speed => (pose_dim % 3 == 0).then_some(pose_dim / 3),
+        }
+    }
+
+    /// The raw (unscaled) motion of frame `x` against the earlier frame `prev` into `out`
+    /// ([`MotionEncoding::dim`] values).
+    pub fn encode(self, x: &[f64], prev: &[f64], out: &mut [f64]) {
+        match self {
+            MotionEncoding::Difference => {
+                out.iter_mut()
+                    .zip(x.iter().zip(prev))
+                    .for_each(|(o, (a, b))| *o = a - b);
+            }
+            MotionEncoding::Speed => {
+                for (j, o) in out.iter_mut().enumerate() {
+                    let d = |c: usize| x[3 * j + c] - prev[3 * j + c];
+                    *o = (d(0) * d(0) + d(1) * d(1) + d(2) * d(2)).sqrt();
+                }
+            }
+        }
+    }
 }
 
 /// When the top layer's label histograms are counted.
@@ -156,6 +203,12 @@ pub struct LayerConfig {
     pub inputs: Vec<String>,
     /// q, the number of consecutive input vectors per sample. Default 1 (the chapter's layer 2: 3).
     pub window: usize,
+    /// The frames between two vectors of the window (a dilation; TOML key `stride`): the window at frame
+    /// t holds the inputs of frames t - (q - 1) s, ..., t - s, t. Default 1, the chapter's consecutive
+    /// vectors. Not in the chapter: a window of q vectors then spans (q - 1) s + 1 frames, so a short
+    /// window can see a movement of a second or more without more values per sample.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub stride: usize,
     /// How the window's vectors combine. Default [`Pool::Concat`].
     pub pool: Pool,
     /// Training epochs. Default 1.
@@ -181,6 +234,7 @@ impl LayerConfig {
             name: name.to_string(),
             inputs: inputs.iter().map(|s| s.to_string()).collect(),
             window: 1,
+            stride: 1,
             pool: Pool::Concat,
             epochs: 1,
             subsample: 1,
@@ -193,6 +247,15 @@ impl LayerConfig {
     pub fn window(mut self, q: usize) -> Self {
         self.window = q;
         self
+    }
+    /// Sets the window's stride s.
+    pub fn stride(mut self, s: usize) -> Self {
+        self.stride = s;
+        self
+    }
+    /// The frames a window spans: (q - 1) s + 1.
+    pub fn span(&self) -> usize {
+        (self.window.max(1) - 1) * self.stride.max(1) + 1
     }
     /// Sets the epochs.
     pub fn epochs(mut self, e: usize) -> Self {
@@ -260,6 +323,9 @@ pub struct ArchitectureConfig {
     /// protocols). Default false; frames of other widths are never scaled.
     #[serde(default, skip_serializing_if = "is_false")]
     pub torso_scaling: bool,
+    /// What the motion stream carries ([`MotionEncoding`]; default the chapter's differences).
+    #[serde(default, skip_serializing_if = "is_difference")]
+    pub motion: MotionEncoding,
     /// The layers (any order; the training order is topological, ties by name).
     pub layers: Vec<LayerConfig>,
 }
@@ -270,6 +336,10 @@ fn one() -> usize {
 
 fn is_one(v: &usize) -> bool {
     *v == 1
+}
+
+fn is_difference(v: &MotionEncoding) -> bool {
+    *v == MotionEncoding::Difference
 }
 
 fn is_false(v: &bool) -> bool {
@@ -346,6 +416,7 @@ impl ArchitectureConfig {
             frame_window: get_usize(&doc, "top level", "frame_window", 1)?,
             readout_neighbours: get_usize(&doc, "top level", "readout_neighbours", 1)?,
             torso_scaling: parse::get_bool(&doc, "top level", "torso_scaling", false)?,
+            motion: get_enum(&doc, "top level", "motion", MotionEncoding::Difference)?,
             layers,
         };
         config.validate()?;
@@ -396,6 +467,12 @@ impl ArchitectureConfig {
         if self.torso_scaling {
             doc.insert("torso_scaling".into(), Value::Boolean(true));
         }
+        if self.motion != MotionEncoding::Difference {
+            doc.insert(
+                "motion".into(),
+                Value::try_from(self.motion).expect("enum"),
+            );
+        }
         let mut layers = Table::new();
         for l in &self.layers {
             let mut t = Table::new();
@@ -404,6 +481,9 @@ impl ArchitectureConfig {
                 Value::Array(l.inputs.iter().cloned().map(Value::String).collect()),
             );
             t.insert("window".into(), Value::Integer(l.window as i64));
+            if l.stride != 1 {
+                t.insert("stride".into(), Value::Integer(l.stride as i64));
+            }
             t.insert("pool".into(), Value::try_from(l.pool).expect("enum"));
             t.insert("epochs".into(), Value::Integer(l.epochs as i64));
             t.insert("subsample".into(), Value::Integer(l.subsample as i64));
@@ -505,6 +585,14 @@ impl ArchitectureConfig {
                     layer: l.name.clone(),
                     value: l.window,
                     max: MAX_WINDOW,
+                });
+            }
+            if l.stride < 1 || l.span() > MAX_SPAN {
+                return Err(ConfigError::Stride {
+                    layer: l.name.clone(),
+                    stride: l.stride,
+                    window: l.window,
+                    max: MAX_SPAN,
                 });
             }
             if l.epochs < 1 {
@@ -656,6 +744,7 @@ impl ArchitectureConfig {
             sequence_vote: SequenceVote::Majority,
             motion_lag: 1,
             torso_scaling: false,
+            motion: MotionEncoding::Difference,
             frame_window: 1,
             readout_neighbours: 1,
             layers: vec![
@@ -697,6 +786,7 @@ impl ArchitectureConfig {
             sequence_vote: SequenceVote::Majority,
             motion_lag: 1,
             torso_scaling: false,
+            motion: MotionEncoding::Difference,
             frame_window: 1,
             readout_neighbours: 1,
             layers: vec![

@@ -2,7 +2,7 @@
 
 use super::*;
 
-pub(super) const TOP_KEYS: [&str; 12] = [
+pub(super) const TOP_KEYS: [&str; 13] = [
     "name",
     "seed",
     "normalization",
@@ -14,13 +14,15 @@ pub(super) const TOP_KEYS: [&str; 12] = [
     "frame_window",
     "readout_neighbours",
     "torso_scaling",
+    "motion",
     "layers",
 ];
-pub(super) const LAYER_KEYS: [&str; 9] = [
+pub(super) const LAYER_KEYS: [&str; 10] = [
     "input_weights",
     "input",
     "inputs",
     "window",
+    "stride",
     "pool",
     "epochs",
     "subsample",
@@ -194,6 +196,7 @@ pub(super) fn parse_layer(name: &str, t: &Table) -> Result<LayerConfig, ConfigEr
         name: name.to_string(),
         inputs,
         window: get_usize(t, &table, "window", 1)?,
+        stride: get_usize(t, &table, "stride", 1)?,
         pool: get_enum(t, &table, "pool", Pool::Concat)?,
         epochs: get_usize(t, &table, "epochs", 1)?,
         subsample: get_usize(t, &table, "subsample", 1)?,

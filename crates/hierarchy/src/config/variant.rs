@@ -60,7 +60,9 @@ pub fn with_subsample(
 ///   labelling; `hist`: sequences labelled by summed label histograms; `robust`: 1st-99th percentile
 ///   min-max; `lagX`: motion over X frames; `mw=X`: the top
 ///   layer's weight on its motion inputs; `lrX`/`nlrX`: GWR BMU / neighbour learning rate; `hX`: GWR firing threshold h_T;
-///   `capX`: node caps times X; `gng`: GNG layers (one insertion every 100 inputs); `subA/B`: layer-1 /
+///   `speed`: the motion stream carries one speed per joint ([`crate::MotionEncoding::Speed`]);
+///   `strideX`: every layer with a window of more than one vector takes every X-th frame into it
+///   ([`crate::LayerConfig::stride`]); `capX`: node caps times X; `gng`: GNG layers (one insertion every 100 inputs); `subA/B`: layer-1 /
 ///   higher-layer subsampling; `mirror`: no change to the architecture, the protocol adds mirrored
 ///   training copies (bench-eval's recognition protocols); `torso`: every frame divided by its torso length, by the
 ///   hierarchy itself ([`ArchitectureConfig::torso_scaling`]).
@@ -90,6 +92,7 @@ pub fn variant(base: &ArchitectureConfig, spec: &str) -> Result<ArchitectureConf
             "gng" => c = c.with_gng_layers(100),
             "hist" => c.sequence_vote = crate::SequenceVote::Histograms,
             "robust" => c.normalization = crate::config::Normalization::RobustMinMax,
+            "speed" => c.motion = crate::config::MotionEncoding::Speed,
             _ if t.starts_with("lag") => c.motion_lag = num(t, "lag")? as usize,
             _ if t.starts_with("mw=") => {
                 // The top layer's factor on its motion-side inputs (inputs whose name has "motion").
@@ -102,6 +105,16 @@ pub fn variant(base: &ArchitectureConfig, spec: &str) -> Result<ArchitectureConf
                     .collect();
             }
             "sts1" | "sts3" => c.layers[top].window = if t == "sts1" { 1 } else { 3 },
+            _ if t.starts_with("stride") => {
+                // Every windowed layer's stride (a dilation of its window).
+                let s = num(t, "stride")?;
+                if s < 1.0 || s.fract() != 0.0 {
+                    return Err(ConfigError::VariantToken(t.to_string()));
+                }
+                for l in c.layers.iter_mut().filter(|l| l.window > 1) {
+                    l.stride = s as usize;
+                }
+            }
             _ if t.starts_with("at:") => {
                 let (layer, v) = t[3..]
                     .split_once('=')

@@ -33,6 +33,8 @@ pub struct Layer {
     /// One factor per source (all 1 when the config gives none).
     pub(crate) weights: Vec<f64>,
     pub(crate) window: usize,
+    /// The frames between two vectors of the window ([`crate::LayerConfig::stride`]).
+    pub(crate) stride: usize,
     pub(crate) pool: Pool,
     pub(crate) network: Network,
     /// Sum of the inputs' dimensions (one frame of the window).
@@ -55,6 +57,10 @@ impl Layer {
     /// The window q.
     pub fn window(&self) -> usize {
         self.window
+    }
+    /// The window's stride s.
+    pub fn stride(&self) -> usize {
+        self.stride
     }
     /// The network's input dimension.
     pub fn input_dim(&self) -> usize {
@@ -264,11 +270,13 @@ where
     F: FnMut(Source, usize) -> &'a [f64],
 {
     let q = layer.window;
+    // The k-th vector of the window (oldest first) is frame t - (q - 1 - k) s.
+    let s = layer.stride;
     match layer.pool {
         Pool::Concat => {
             let mut off = 0;
             for k in 0..q {
-                let f = t + 1 + k - q;
+                let f = t - (q - 1 - k) * s;
                 for (&s, &w) in layer.sources.iter().zip(&layer.weights) {
                     let v = get(s, f);
                     let dst = &mut out[off..off + v.len()];
@@ -286,7 +294,7 @@ where
             out.iter_mut()
                 .for_each(|o| *o = if max { f64::NEG_INFINITY } else { 0.0 });
             for k in 0..q {
-                let f = t + 1 + k - q;
+                let f = t - (q - 1 - k) * s;
                 let mut off = 0;
                 for (&s, &w) in layer.sources.iter().zip(&layer.weights) {
                     let v = get(s, f);
@@ -326,7 +334,11 @@ pub(crate) fn resolve(
         for input in l.parsed_inputs() {
             let (s, d, st) = match input {
                 Input::Pose => (Source::Pose, pose_dim, 0),
-                Input::Motion => (Source::Motion, pose_dim, 1),
+                Input::Motion => (
+                    Source::Motion,
+                    config.motion.dim(pose_dim).unwrap_or(pose_dim),
+                    1,
+                ),
                 Input::Layer(n) => {
                     let pos = order
                         .iter()
@@ -343,7 +355,7 @@ pub(crate) fn resolve(
             Pool::Concat => frame_dim * l.window,
             _ => frame_dim,
         };
-        out.push((sources, frame_dim, input_dim, start + l.window - 1));
+        out.push((sources, frame_dim, input_dim, start + l.span() - 1));
     }
     Ok(out)
 }

@@ -58,6 +58,16 @@ impl Hierarchy {
         let started = Instant::now();
         config.validate()?;
         let pose_dim = check_sequences(sequences, class_names.len())?;
+        let motion_dim = config
+            .motion
+            .dim(pose_dim)
+            .ok_or_else(|| crate::ConfigError::BadValue {
+                table: "top level".into(),
+                key: "motion".into(),
+                message: format!(
+                    "\"speed\" needs poses of (x, y, z) joints, a multiple of 3 values; these have {pose_dim}"
+                ),
+            })?;
         let resolved = resolve(config, pose_dim)?;
         let order = config.order()?;
 
@@ -81,19 +91,31 @@ impl Hierarchy {
         let lag = config.motion_lag.max(1);
         for s in sequences {
             for t in 1..s.poses.nrows() {
-                let d: Vec<f64> = s
-                    .poses
-                    .row(t)
-                    .iter()
-                    .zip(s.poses.row(t.saturating_sub(lag)).iter())
-                    .map(|(a, b)| a - b)
-                    .collect();
+                let d: Vec<f64> = match config.motion {
+                    // The chapter's differences, as they always were computed.
+                    crate::MotionEncoding::Difference => s
+                        .poses
+                        .row(t)
+                        .iter()
+                        .zip(s.poses.row(t.saturating_sub(lag)).iter())
+                        .map(|(a, b)| a - b)
+                        .collect(),
+                    m => {
+                        let mut out = vec![0.0; motion_dim];
+                        m.encode(
+                            &s.poses.row(t).to_vec(),
+                            &s.poses.row(t.saturating_sub(lag)).to_vec(),
+                            &mut out,
+                        );
+                        out
+                    }
+                };
                 motion_rows.push(d);
             }
         }
         let motion_scaler = Scaler::fit(
             config.normalization,
-            pose_dim,
+            motion_dim,
             motion_rows.iter().map(Vec::as_slice),
         );
         drop(motion_rows);
@@ -147,6 +169,7 @@ impl Hierarchy {
                 weights: layer_weights(lc),
                 sources,
                 window: lc.window,
+                stride: lc.stride,
                 pool: lc.pool,
                 network: placeholder_network(),
                 frame_dim,
@@ -279,11 +302,13 @@ impl Hierarchy {
     pub(crate) fn normalise(&self, poses: ArrayView2<'_, f64>) -> Trace {
         let frames = poses.nrows();
         let d = self.pose_dim;
+        let md = self.motion_dim();
         let mut pose = Array2::zeros((frames, d));
-        let mut motion = Array2::zeros((frames, d));
+        let mut motion = Array2::zeros((frames, md));
         let lag = self.config.motion_lag.max(1);
         let mut raw = vec![0.0; d];
         let mut prev = vec![0.0; d];
+        let mut encoded = vec![0.0; md];
         for t in 0..frames {
             raw.iter_mut()
                 .zip(poses.row(t).iter())
@@ -294,11 +319,16 @@ impl Hierarchy {
                 prev.iter_mut()
                     .zip(poses.row(t.saturating_sub(lag)).iter())
                     .for_each(|(r, v)| *r = *v);
-                self.motion_scaler.apply_difference(
-                    &raw,
-                    &prev,
-                    motion.row_mut(t).into_slice().expect("standard layout"),
-                );
+                let out = motion.row_mut(t).into_slice().expect("standard layout");
+                match self.config.motion {
+                    crate::MotionEncoding::Difference => {
+                        self.motion_scaler.apply_difference(&raw, &prev, out)
+                    }
+                    m => {
+                        m.encode(&raw, &prev, &mut encoded);
+                        self.motion_scaler.apply(&encoded, out);
+                    }
+                }
             }
         }
         Trace {
@@ -554,6 +584,15 @@ impl Hierarchy {
     pub fn pose_scaler(&self) -> &Scaler {
         &self.pose_scaler
     }
+    /// The motion stream's width: the pose width, or one value per joint with
+    /// [`crate::MotionEncoding::Speed`].
+    pub fn motion_dim(&self) -> usize {
+        self.config
+            .motion
+            .dim(self.pose_dim)
+            .expect("checked in training and on load")
+    }
+
     /// The motion scaler.
     pub fn motion_scaler(&self) -> &Scaler {
         &self.motion_scaler

@@ -151,6 +151,18 @@ fn streaming_equals_batch_and_save_load_keeps_predictions() {
     readout_hist.readout_neighbours = 4;
     let mut window_b = small(ArchitectureConfig::architecture_b());
     window_b.frame_window = 3;
+    // Joint speeds as the motion, and strided windows.
+    let mut speed = small(ArchitectureConfig::architecture_a());
+    speed.motion = hierarchy::MotionEncoding::Speed;
+    speed.motion_lag = 3;
+    speed.torso_scaling = true;
+    assert_eq!(
+        ArchitectureConfig::from_toml_str(&speed.to_toml_string()).unwrap(),
+        speed
+    );
+    let strided =
+        hierarchy::config::variant::variant(&small(ArchitectureConfig::architecture_a()), "stride2")
+            .unwrap();
     for config in [
         small(ArchitectureConfig::architecture_a()),
         small(ArchitectureConfig::architecture_b()),
@@ -158,6 +170,8 @@ fn streaming_equals_batch_and_save_load_keeps_predictions() {
         readout,
         readout_hist,
         window_b,
+        speed,
+        strided,
     ] {
         let (model, test) = train_split(&config);
         let back = Hierarchy::from_bytes(&model.to_bytes().unwrap()).unwrap();
@@ -731,4 +745,114 @@ fn torso_scaling_after_the_fact_matches_the_encoder() {
     for (a, b) in got.iter().zip(want.iter()) {
         assert!((a - b).abs() < 1e-9, "{a} vs {b}");
     }
+}
+
+/// `stride`: a window of q vectors with stride s holds frames t - (q - 1) s, ..., t - s, t. Layer 2's
+/// BMU at every frame is the node nearest to its layer-1 BMUs' weights at those frames; the warm-ups add
+/// (q - 1) s per windowed layer; streaming gives the batch answers, the TOML and the model file keep the
+/// stride, and a stride of 1 writes no key (the chapter's consecutive windows, the files as before).
+#[test]
+fn a_strided_window_reads_every_s_th_frame() {
+    let plain = small(ArchitectureConfig::architecture_a());
+    assert!(!plain.to_toml_string().contains("stride"));
+    let strided = hierarchy::config::variant::variant(&plain, "stride4").unwrap();
+    for l in &strided.layers {
+        assert_eq!(l.stride, if l.window > 1 { 4 } else { 1 }, "{}", l.name);
+    }
+    let text = strided.to_toml_string();
+    assert!(text.contains("stride = 4"), "{text}");
+    assert_eq!(ArchitectureConfig::from_toml_str(&text).unwrap(), strided);
+    let (model, test) = train_split(&strided);
+    let layer = |name: &str| model.layers().iter().position(|l| l.name() == name).unwrap();
+    let (pose1, pose2, sts) = (layer("pose1"), layer("pose2"), layer("sts"));
+    assert_eq!(model.layers()[pose2].stride(), 4);
+    assert_eq!(model.layers()[pose2].start(), 8);
+    // The STS reads pose2 (from 8) and motion2 (from 9) with its own window of 3 at stride 4.
+    assert_eq!(model.layers()[sts].start(), 9 + 8);
+    let net1 = model.layers()[pose1].network();
+    let net2 = model.layers()[pose2].network();
+    let (_, poses) = &test[0];
+    let p = model.predict_sequence(poses.view()).unwrap();
+    let mut checked = 0;
+    for t in 8..poses.nrows() {
+        let input: Vec<f64> = [t - 8, t - 4, t]
+            .iter()
+            .flat_map(|&f| net1.weight(p.layers[pose1][f].node).to_vec())
+            .collect();
+        let d = |n: usize| -> f64 {
+            net2.weight(n)
+                .iter()
+                .zip(&input)
+                .map(|(a, b)| (a - b) * (a - b))
+                .sum()
+        };
+        let best = (0..net2.node_count())
+            .min_by(|&a, &b| d(a).total_cmp(&d(b)))
+            .unwrap();
+        let got = p.layers[pose2][t - 8].node;
+        assert!(
+            got == best || d(got) == d(best),
+            "frame {t}: BMU {got}, nearest {best}"
+        );
+        checked += 1;
+    }
+    assert!(checked > 20);
+    let back = Hierarchy::from_bytes(&model.to_bytes().unwrap()).unwrap();
+    assert_eq!(back.predict_sequence(poses.view()).unwrap(), p);
+    let mut stream = model.stream();
+    for (t, row) in poses.rows().into_iter().enumerate() {
+        let out = stream.push(row.as_slice().unwrap()).unwrap();
+        assert_eq!(out.label, p.frames[t].label, "frame {t}");
+        assert_eq!(out.layers[sts].ready, t >= 17);
+    }
+    // A window spanning more than MAX_SPAN frames, or a stride of 0, is refused by name.
+    let mut bad = plain.clone();
+    bad.layer_mut("sts").unwrap().stride = 0;
+    assert!(bad.validate().unwrap_err().to_string().contains("stride"));
+    bad.layer_mut("sts").unwrap().stride = hierarchy::config::MAX_SPAN;
+    assert!(bad.validate().unwrap_err().to_string().contains("stride"));
+    assert!(hierarchy::config::variant::variant(&plain, "stride0").is_err());
+    assert!(hierarchy::config::variant::variant(&plain, "stride1.5").is_err());
+}
+
+/// `motion = "speed"`: the motion stream carries one |P_t - P_(t-lag)| per joint (13 values for the
+/// 39-value poses), the motion layer reads 13 values, the key is written only when set, and poses whose
+/// width is not a multiple of 3 are refused by name.
+#[test]
+fn joint_speeds_as_the_motion() {
+    let mut out = [0.0; 2];
+    hierarchy::MotionEncoding::Speed.encode(
+        &[3.0, 4.0, 0.0, 1.0, 1.0, 1.0],
+        &[0.0, 0.0, 0.0, 1.0, 1.0, 2.0],
+        &mut out,
+    );
+    assert_eq!(out, [5.0, 1.0]);
+    assert_eq!(hierarchy::MotionEncoding::Speed.dim(39), Some(13));
+    assert_eq!(hierarchy::MotionEncoding::Speed.dim(11), None);
+    assert_eq!(hierarchy::MotionEncoding::Difference.dim(11), Some(11));
+    let plain = small(ArchitectureConfig::architecture_a());
+    assert!(!plain.to_toml_string().contains("motion ="));
+    let config = hierarchy::config::variant::variant(&plain, "speed").unwrap();
+    assert!(config.to_toml_string().contains("motion = \"speed\""));
+    let (model, test) = train_split(&config);
+    assert_eq!(model.motion_dim(), 13);
+    assert_eq!(model.layer("motion1").unwrap().input_dim(), 13);
+    assert_eq!(model.layer("motion2").unwrap().input_dim(), 3 * 13);
+    assert_eq!(model.motion_scaler().dim(), 13);
+    let (label, poses) = &test[0];
+    assert!(model.predict_sequence(poses.view()).unwrap().label.is_some(), "{label}");
+    // 12 of 39 values: a multiple of 3, so speeds of 4 joints; 11 values are refused.
+    let (names, seqs) = synthetic();
+    let narrow: Vec<Array2<f64>> = seqs
+        .iter()
+        .map(|(_, _, p)| p.slice(ndarray::s![.., 0..11]).to_owned())
+        .collect();
+    let train: Vec<TrainingSequence> = narrow
+        .iter()
+        .zip(&seqs)
+        .map(|(p, (_, l, _))| TrainingSequence::labelled(p.view(), *l))
+        .collect();
+    let err = Hierarchy::train(&config, &names, &train, &mut |_| {}).unwrap_err();
+    assert!(err.to_string().contains("motion"), "{err}");
+    assert!(err.to_string().contains("11"), "{err}");
 }

@@ -126,13 +126,19 @@ pub fn measure_probes(
             });
         };
         let d = model.pose_dim();
+        let md = model.motion_dim();
+        let speed = model.config().motion == hierarchy::MotionEncoding::Speed;
         add("input: pose".into(), d, None);
         add(
-            format!("input: motion (lag {})", model.config().motion_lag),
-            d,
+            format!(
+                "input: motion (lag {}{})",
+                model.config().motion_lag,
+                if speed { ", joint speeds" } else { "" }
+            ),
+            md,
             None,
         );
-        add("input: pose + motion".into(), 2 * d, None);
+        add("input: pose + motion".into(), d + md, None);
         for l in layers {
             add(
                 format!("{} BMU weight", l.name()),
@@ -200,8 +206,11 @@ pub fn measure_probes(
                 for t in (start..n).step_by(step) {
                     let pose = input.row(t);
                     let prev = input.row(t.saturating_sub(model.config().motion_lag.max(1)));
-                    let motion: Vec<f64> =
-                        pose.iter().zip(prev.iter()).map(|(a, b)| a - b).collect();
+                    let mut motion = vec![0.0; md];
+                    model
+                        .config()
+                        .motion
+                        .encode(&pose.to_vec(), &prev.to_vec(), &mut motion);
                     let w = |i: usize| {
                         let l = &layers[i];
                         l.network().weight(pred.layers[i][t - l.start()].node)
