@@ -32,7 +32,11 @@ fn yaw_by(p: &Array2<f64>, a: usize, b: usize, per_sequence: bool) -> Array2<f64
         sz += dz / n;
     }
     for mut r in out.rows_mut() {
-        let (dx, dz) = if per_sequence { (sx, sz) } else { angle(r.view()) };
+        let (dx, dz) = if per_sequence {
+            (sx, sz)
+        } else {
+            angle(r.view())
+        };
         let n = (dx * dx + dz * dz).sqrt();
         if n < 1e-9 {
             continue;
@@ -84,7 +88,11 @@ fn head_relative(p: &Array2<f64>) -> Array2<f64> {
 fn speeds(p: &Array2<f64>, lag: usize, w: f64) -> Array2<f64> {
     let t = torso(p);
     let n = t.nrows();
-    let joints: Vec<usize> = if w < 1.0 { vec![4, 5, 7, 8] } else { (0..13).collect() };
+    let joints: Vec<usize> = if w < 1.0 {
+        vec![4, 5, 7, 8]
+    } else {
+        (0..13).collect()
+    };
     let mut out = Array2::zeros((n, 39 + joints.len()));
     for i in 0..n {
         let f = i.saturating_sub(lag);
@@ -92,7 +100,9 @@ fn speeds(p: &Array2<f64>, lag: usize, w: f64) -> Array2<f64> {
             out[[i, j]] = t[[i, j]];
         }
         for (k, &j) in joints.iter().enumerate() {
-            let d: f64 = (0..3).map(|c| (t[[i, 3 * j + c]] - t[[f, 3 * j + c]]).powi(2)).sum();
+            let d: f64 = (0..3)
+                .map(|c| (t[[i, 3 * j + c]] - t[[f, 3 * j + c]]).powi(2))
+                .sum();
             out[[i, 39 + k]] = d.sqrt();
         }
     }
@@ -212,9 +222,21 @@ fn main() -> anyhow::Result<()> {
         ("torso + head-relative arms", head_relative, false),
         ("torso upper body", upper, false),
         ("torso + head-relative arms + mirror", head_relative, true),
-        ("torso + joint speeds lag 5 + mirror", |p| speeds(p, 5, 1.0), true),
-        ("torso + joint speeds lag 5 x0.5 + mirror", |p| speeds(p, 5, 0.5), true),
-        ("torso + joint speeds lag 10 + mirror", |p| speeds(p, 10, 1.0), true),
+        (
+            "torso + joint speeds lag 5 + mirror",
+            |p| speeds(p, 5, 1.0),
+            true,
+        ),
+        (
+            "torso + joint speeds lag 5 x0.5 + mirror",
+            |p| speeds(p, 5, 0.5),
+            true,
+        ),
+        (
+            "torso + joint speeds lag 10 + mirror",
+            |p| speeds(p, 10, 1.0),
+            true,
+        ),
         ("torso + hand spread 15 + mirror", |p| spread(p, 15), true),
         ("torso + hand spread 31 + mirror", |p| spread(p, 31), true),
         ("torso window 3 stride 1 + mirror", |p| window(p, 1), true),

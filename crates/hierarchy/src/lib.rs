@@ -121,7 +121,7 @@ pub mod vote;
 
 pub use config::{
     ArchitectureConfig, Input, Labelling, LayerConfig, MotionEncoding, Normalization, Pool,
-    SequenceVote, MAX_FRAME_WINDOW, MAX_SPAN, MAX_READOUT_NEIGHBOURS, MAX_WINDOW,
+    SequenceVote, MAX_FRAME_WINDOW, MAX_READOUT_NEIGHBOURS, MAX_SPAN, MAX_WINDOW,
 };
 pub use error::{ConfigError, DataError, HierarchyError, Result, SnapshotError};
 pub use labels::LabelTable;

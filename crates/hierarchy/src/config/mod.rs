@@ -468,10 +468,7 @@ impl ArchitectureConfig {
             doc.insert("torso_scaling".into(), Value::Boolean(true));
         }
         if self.motion != MotionEncoding::Difference {
-            doc.insert(
-                "motion".into(),
-                Value::try_from(self.motion).expect("enum"),
-            );
+            doc.insert("motion".into(), Value::try_from(self.motion).expect("enum"));
         }
         let mut layers = Table::new();
         for l in &self.layers {

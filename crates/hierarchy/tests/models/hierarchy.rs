@@ -160,9 +160,11 @@ fn streaming_equals_batch_and_save_load_keeps_predictions() {
         ArchitectureConfig::from_toml_str(&speed.to_toml_string()).unwrap(),
         speed
     );
-    let strided =
-        hierarchy::config::variant::variant(&small(ArchitectureConfig::architecture_a()), "stride2")
-            .unwrap();
+    let strided = hierarchy::config::variant::variant(
+        &small(ArchitectureConfig::architecture_a()),
+        "stride2",
+    )
+    .unwrap();
     for config in [
         small(ArchitectureConfig::architecture_a()),
         small(ArchitectureConfig::architecture_b()),
@@ -763,7 +765,13 @@ fn a_strided_window_reads_every_s_th_frame() {
     assert!(text.contains("stride = 4"), "{text}");
     assert_eq!(ArchitectureConfig::from_toml_str(&text).unwrap(), strided);
     let (model, test) = train_split(&strided);
-    let layer = |name: &str| model.layers().iter().position(|l| l.name() == name).unwrap();
+    let layer = |name: &str| {
+        model
+            .layers()
+            .iter()
+            .position(|l| l.name() == name)
+            .unwrap()
+    };
     let (pose1, pose2, sts) = (layer("pose1"), layer("pose2"), layer("sts"));
     assert_eq!(model.layers()[pose2].stride(), 4);
     assert_eq!(model.layers()[pose2].start(), 8);
@@ -840,7 +848,14 @@ fn joint_speeds_as_the_motion() {
     assert_eq!(model.layer("motion2").unwrap().input_dim(), 3 * 13);
     assert_eq!(model.motion_scaler().dim(), 13);
     let (label, poses) = &test[0];
-    assert!(model.predict_sequence(poses.view()).unwrap().label.is_some(), "{label}");
+    assert!(
+        model
+            .predict_sequence(poses.view())
+            .unwrap()
+            .label
+            .is_some(),
+        "{label}"
+    );
     // 12 of 39 values: a multiple of 3, so speeds of 4 joints; 11 values are refused.
     let (names, seqs) = synthetic();
     let narrow: Vec<Array2<f64>> = seqs
