@@ -145,6 +145,15 @@ fn window(p: &Array2<f64>, stride: usize) -> Array2<f64> {
     out
 }
 
+/// `a` with the columns of `b` from `from` on appended.
+fn join(a: &Array2<f64>, b: &Array2<f64>, from: usize) -> Array2<f64> {
+    ndarray::concatenate(
+        ndarray::Axis(1),
+        &[a.view(), b.slice(ndarray::s![.., from..])],
+    )
+    .unwrap()
+}
+
 /// Torso-scaled joints plus both hands relative to the head (6 values).
 fn head_hands(p: &Array2<f64>) -> Array2<f64> {
     let h = head_relative(p);
@@ -238,6 +247,16 @@ fn main() -> anyhow::Result<()> {
             true,
         ),
         ("torso + hand spread 15 + mirror", |p| spread(p, 15), true),
+        (
+            "combo: speeds lag 5 + head-relative hands + mirror",
+            |p| join(&speeds(p, 5, 1.0), &head_hands(p), 39),
+            true,
+        ),
+        (
+            "combo: speeds lag 5 + hand spread 15 + mirror",
+            |p| join(&speeds(p, 5, 1.0), &spread(p, 15), 39),
+            true,
+        ),
         ("torso + hand spread 31 + mirror", |p| spread(p, 31), true),
         ("torso window 3 stride 1 + mirror", |p| window(p, 1), true),
         ("torso window 3 stride 4 + mirror", |p| window(p, 4), true),

@@ -1,10 +1,61 @@
-//! Scale normalisation of the raw poses a hierarchy reads ([`crate::ArchitectureConfig::torso_scaling`]):
-//! every frame of 39 hip-relative joint values divided by its torso length, so that people of different
-//! size (and a camera at a different distance) give the same numbers. Applied by the hierarchy itself
-//! at every entry (training, batch inference, streaming), so a saved model reads the same raw poses as
-//! the one without it.
+//! What a hierarchy makes of the raw poses it reads before its scalers: the scale normalisation
+//! ([`crate::ArchitectureConfig::torso_scaling`]: every frame of 39 hip-relative joint values divided by
+//! its torso length, so that people of different size, and a camera at a different distance, give the
+//! same numbers) and the hands relative to the head
+//! ([`crate::ArchitectureConfig::head_relative_hands`]: 6 values appended). Applied by the hierarchy
+//! itself at every entry (training, batch inference, streaming), so a saved model reads the same raw
+//! poses as the one without them.
 
 use ndarray::{Array2, ArrayView2};
+
+use crate::ArchitectureConfig;
+
+/// The values [`crate::ArchitectureConfig::head_relative_hands`] appends: the left and the right hand
+/// minus the head, (x, y, z) each.
+pub const HAND_FEATURES: usize = 6;
+
+/// The width of the frames the layers read for raw frames of `input_dim` values under `config`.
+pub fn feature_dim(config: &ArchitectureConfig, input_dim: usize) -> usize {
+    input_dim
+        + if config.head_relative_hands {
+            HAND_FEATURES
+        } else {
+            0
+        }
+}
+
+/// One raw frame as the layers read it: torso-scaled if the config asks (39 values only), then with
+/// the hands relative to the head appended if it asks (39-value frames: the common 13 joints, head
+/// first, left hand sixth, right hand ninth). `out` has [`feature_dim`] values.
+pub fn frame_features(config: &ArchitectureConfig, raw: &[f64], out: &mut [f64]) {
+    out[..raw.len()].copy_from_slice(raw);
+    if config.torso_scaling {
+        torso_scale_frame(&mut out[..raw.len()]);
+    }
+    if config.head_relative_hands && raw.len() == TORSO_SCALED_DIM {
+        // COMMON13: head 0, left hand 5, right hand 8.
+        for (k, hand) in [5usize, 8].into_iter().enumerate() {
+            for c in 0..3 {
+                out[TORSO_SCALED_DIM + 3 * k + c] = out[3 * hand + c] - out[c];
+            }
+        }
+    }
+}
+
+/// Every frame of a sequence as the layers read it ([`frame_features`]); None when the config changes
+/// nothing (the raw frames are read as they are).
+pub fn prepared(config: &ArchitectureConfig, poses: ArrayView2<'_, f64>) -> Option<Array2<f64>> {
+    if !config.torso_scaling && !config.head_relative_hands {
+        return None;
+    }
+    let d = feature_dim(config, poses.ncols());
+    let mut out = Array2::zeros((poses.nrows(), d));
+    for (row, mut o) in poses.outer_iter().zip(out.outer_iter_mut()) {
+        let raw = row.to_vec();
+        frame_features(config, &raw, o.as_slice_mut().expect("standard layout"));
+    }
+    Some(out)
+}
 
 /// The pose width the torso scaling applies to: 13 joints x (x, y, z), hip-relative, neck second
 /// (`features::encode::recognition_joints`).

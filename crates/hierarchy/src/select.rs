@@ -748,14 +748,16 @@ pub fn longest_first<J: Sync, T: Send>(
 /// (`hist`) and a lower STS weight on the motion inputs (`mw=0.5`). Round 8 (session 15) replaced the
 /// motion's differences by one speed per joint (`speed`: a frame 5-NN on the training persons gains 3-4
 /// points of F from joint speeds beside the pose, while the raw differences cost it; the hierarchy
-/// gains 1.8 points of validation F and 4 of sequence accuracy), and tried strided windows (`strideX`,
-/// no gain). The default grid keeps the choice of rounds 6-7 (every protocol chose it) and the two best
-/// of round 8, so the protocol chooses among them itself; the round-5 candidate (stopped after the first
-/// fold in every protocol) and `mw=0.5` (never chosen) left it.
+/// gains 1.8 points of validation F and 4 of sequence accuracy), tried strided windows (`strideX`, no
+/// gain), and appended both hands relative to the head to every frame (`hands`: with `speed` another
+/// 2.4 points of F and 4 of sequence accuracy; hands near the face tell drinking, a phone at the ear and
+/// brushing teeth apart). The default grid is a ladder, each rung one idea more: the choice of rounds
+/// 6-7 (every protocol chose it), `+speed`, `+speed+hands`; the protocol chooses among them itself. The
+/// round-5 candidate (stopped after the first fold in every protocol) and `mw=0.5` (never chosen) left it.
 pub const DEFAULT_GRID: &[&str] = &[
     "torso+online+mirror+cap2+d0.8+robust+lag5+hist",
     "torso+online+mirror+cap2+d0.8+robust+lag5+hist+speed",
-    "torso+online+mirror+cap2+d0.8+robust+lag5+hist+speed+mw=2",
+    "torso+online+mirror+cap2+d0.8+robust+lag5+hist+speed+hands",
 ];
 
 /// The candidates of a grid for architecture A (or B): the preset `base` (layer 1 trained on every 4th

@@ -91,20 +91,26 @@ impl Hierarchy {
         if file.pose_dim == 0 {
             return Err(invalid("pose dimension 0".into()));
         }
-        file.pose_scaler
-            .validate(file.pose_dim)
-            .map_err(|m| invalid(format!("pose {m}")))?;
-        let motion_dim = file.config.motion.dim(file.pose_dim).ok_or_else(|| {
-            invalid(format!(
-                "motion \"speed\" with a pose of {} values (not a multiple of 3)",
+        if file.config.head_relative_hands && file.pose_dim != crate::scaling::TORSO_SCALED_DIM {
+            return Err(invalid(format!(
+                "head_relative_hands with a pose of {} values (39 expected)",
                 file.pose_dim
+            )));
+        }
+        let feature_dim = crate::scaling::feature_dim(&file.config, file.pose_dim);
+        file.pose_scaler
+            .validate(feature_dim)
+            .map_err(|m| invalid(format!("pose {m}")))?;
+        let motion_dim = file.config.motion.dim(feature_dim).ok_or_else(|| {
+            invalid(format!(
+                "motion \"speed\" with a pose of {feature_dim} values (not a multiple of 3)"
             ))
         })?;
         file.motion_scaler
             .validate(motion_dim)
             .map_err(|m| invalid(format!("motion {m}")))?;
         let order = file.config.order()?;
-        let resolved = resolve(&file.config, file.pose_dim)?;
+        let resolved = resolve(&file.config, feature_dim)?;
         if file.layers.len() != order.len() {
             return Err(invalid(format!(
                 "{} layer networks for {} layers",

@@ -62,6 +62,8 @@ pub struct Stream<'m> {
     motion_dim: usize,
     /// One frame's raw motion before scaling (only the speed encoding uses it).
     motion_raw: Vec<f64>,
+    /// One frame as the layers read it ([`crate::scaling::frame_features`]).
+    features: Vec<f64>,
     node_rings: Vec<Vec<usize>>,
     states: Vec<InferenceState>,
     inputs: Vec<Vec<f64>>,
@@ -80,7 +82,7 @@ pub struct Stream<'m> {
 impl<'m> Stream<'m> {
     /// A stream with every buffer allocated.
     pub fn new(model: &'m Hierarchy) -> Self {
-        let d = model.pose_dim;
+        let d = model.feature_dim();
         let layers = &model.layers;
         let mut pose_capacity = 1;
         let mut motion_capacity = 1;
@@ -107,6 +109,7 @@ impl<'m> Stream<'m> {
             motion_capacity,
             motion_dim: model.motion_dim(),
             motion_raw: vec![0.0; model.motion_dim()],
+            features: vec![0.0; model.feature_dim()],
             node_rings: layer_capacity.iter().map(|&c| vec![0; c]).collect(),
             states: layers.iter().map(|l| l.network.new_state()).collect(),
             inputs: layers.iter().map(|l| vec![0.0; l.input_dim]).collect(),
@@ -152,6 +155,7 @@ impl<'m> Stream<'m> {
             + self.pose_ring.capacity()
             + self.motion_ring.capacity()
             + self.motion_raw.capacity()
+            + self.features.capacity()
             + self.node_rings.iter().map(Vec::capacity).sum::<usize>()
             + self.inputs.iter().map(Vec::capacity).sum::<usize>()
             + self.states.iter().map(|s| s.context().len()).sum::<usize>()
@@ -165,11 +169,11 @@ impl<'m> Stream<'m> {
     /// the previous frame.
     pub fn push(&mut self, pose: &[f64]) -> Result<FrameOutput<'_>> {
         let model = self.model;
-        let d = model.pose_dim;
-        if pose.len() != d {
+        let d = model.feature_dim();
+        if pose.len() != model.pose_dim {
             return Err(DataError::PoseDimension {
                 sequence: 0,
-                expected: d,
+                expected: model.pose_dim,
                 got: pose.len(),
             }
             .into());
@@ -183,12 +187,10 @@ impl<'m> Stream<'m> {
             }
             .into());
         }
-        // The config's torso scaling, as in training (only a 39-value frame is scaled; on the stack).
-        let mut scaled = [0.0; crate::scaling::TORSO_SCALED_DIM];
-        let pose = if model.config.torso_scaling && pose.len() == scaled.len() {
-            scaled.copy_from_slice(pose);
-            crate::scaling::torso_scale_frame(&mut scaled);
-            &scaled[..]
+        // The config's torso scaling and head-relative hands, as in training (crate::scaling).
+        let pose: &[f64] = if model.config.torso_scaling || model.config.head_relative_hands {
+            crate::scaling::frame_features(&model.config, pose, &mut self.features);
+            &self.features
         } else {
             pose
         };

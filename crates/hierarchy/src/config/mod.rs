@@ -14,6 +14,7 @@
 //! frame_window = 1             # a frame's label: argmax of the summed label histograms of the last n ready frames, default 1
 //! readout_neighbours = 1       # a frame's histogram: the k nearest top nodes, weighted by 1/distance, default 1
 //! torso_scaling = false        # divide each 39-value frame by its torso length before anything, default false
+//! head_relative_hands = false  # append both hands minus the head (6 values) to each 39-value frame, default false
 //! motion = "difference"        # difference (default, the chapter's M_t) | speed: one |P_t - P_(t-lag)| per joint
 //!
 //! [layers.pose1]               # one table per layer; the name is free except "pose" and "motion"
@@ -323,6 +324,13 @@ pub struct ArchitectureConfig {
     /// protocols). Default false; frames of other widths are never scaled.
     #[serde(default, skip_serializing_if = "is_false")]
     pub torso_scaling: bool,
+    /// Append both hands relative to the head (left hand - head, right hand - head: 6 values) to every
+    /// 39-value frame, after the torso scaling ([`crate::scaling`]): where the hands are near the face
+    /// (drinking, a phone at the ear, brushing teeth) in the head's own terms, which hip-relative
+    /// coordinates give only as a difference of two joints. Not in the chapter (a departure, chosen by
+    /// validation in the protocols); the raw frames a model reads stay the 39 values. Default false.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub head_relative_hands: bool,
     /// What the motion stream carries ([`MotionEncoding`]; default the chapter's differences).
     #[serde(default, skip_serializing_if = "is_difference")]
     pub motion: MotionEncoding,
@@ -417,6 +425,7 @@ impl ArchitectureConfig {
             readout_neighbours: get_usize(&doc, "top level", "readout_neighbours", 1)?,
             torso_scaling: parse::get_bool(&doc, "top level", "torso_scaling", false)?,
             motion: get_enum(&doc, "top level", "motion", MotionEncoding::Difference)?,
+            head_relative_hands: parse::get_bool(&doc, "top level", "head_relative_hands", false)?,
             layers,
         };
         config.validate()?;
@@ -466,6 +475,9 @@ impl ArchitectureConfig {
         }
         if self.torso_scaling {
             doc.insert("torso_scaling".into(), Value::Boolean(true));
+        }
+        if self.head_relative_hands {
+            doc.insert("head_relative_hands".into(), Value::Boolean(true));
         }
         if self.motion != MotionEncoding::Difference {
             doc.insert("motion".into(), Value::try_from(self.motion).expect("enum"));
@@ -742,6 +754,7 @@ impl ArchitectureConfig {
             motion_lag: 1,
             torso_scaling: false,
             motion: MotionEncoding::Difference,
+            head_relative_hands: false,
             frame_window: 1,
             readout_neighbours: 1,
             layers: vec![
@@ -784,6 +797,7 @@ impl ArchitectureConfig {
             motion_lag: 1,
             torso_scaling: false,
             motion: MotionEncoding::Difference,
+            head_relative_hands: false,
             frame_window: 1,
             readout_neighbours: 1,
             layers: vec![

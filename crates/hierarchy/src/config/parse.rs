@@ -2,7 +2,7 @@
 
 use super::*;
 
-pub(super) const TOP_KEYS: [&str; 13] = [
+pub(super) const TOP_KEYS: [&str; 14] = [
     "name",
     "seed",
     "normalization",
@@ -15,6 +15,7 @@ pub(super) const TOP_KEYS: [&str; 13] = [
     "readout_neighbours",
     "torso_scaling",
     "motion",
+    "head_relative_hands",
     "layers",
 ];
 pub(super) const LAYER_KEYS: [&str; 10] = [

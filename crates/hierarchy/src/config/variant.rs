@@ -60,7 +60,8 @@ pub fn with_subsample(
 ///   labelling; `hist`: sequences labelled by summed label histograms; `robust`: 1st-99th percentile
 ///   min-max; `lagX`: motion over X frames; `mw=X`: the top
 ///   layer's weight on its motion inputs; `lrX`/`nlrX`: GWR BMU / neighbour learning rate; `hX`: GWR firing threshold h_T;
-///   `speed`: the motion stream carries one speed per joint ([`crate::MotionEncoding::Speed`]);
+///   `hands`: both hands relative to the head appended to every frame
+///   ([`ArchitectureConfig::head_relative_hands`]); `speed`: the motion stream carries one speed per joint ([`crate::MotionEncoding::Speed`]);
 ///   `strideX`: every layer with a window of more than one vector takes every X-th frame into it
 ///   ([`crate::LayerConfig::stride`]); `capX`: node caps times X; `gng`: GNG layers (one insertion every 100 inputs); `subA/B`: layer-1 /
 ///   higher-layer subsampling; `mirror`: no change to the architecture, the protocol adds mirrored
@@ -93,6 +94,7 @@ pub fn variant(base: &ArchitectureConfig, spec: &str) -> Result<ArchitectureConf
             "hist" => c.sequence_vote = crate::SequenceVote::Histograms,
             "robust" => c.normalization = crate::config::Normalization::RobustMinMax,
             "speed" => c.motion = crate::config::MotionEncoding::Speed,
+            "hands" => c.head_relative_hands = true,
             _ if t.starts_with("lag") => c.motion_lag = num(t, "lag")? as usize,
             _ if t.starts_with("mw=") => {
                 // The top layer's factor on its motion-side inputs (inputs whose name has "motion").

@@ -28,17 +28,34 @@ impl Hierarchy {
         sequences: &[TrainingSequence<'_>],
         progress: &mut dyn FnMut(TrainProgress<'_>) -> std::ops::ControlFlow<()>,
     ) -> Result<(Hierarchy, TrainingReport)> {
-        if config.torso_scaling {
-            // Every entry scales the raw frames (crate::scaling); training on scaled copies.
-            let scaled: Vec<Array2<f64>> = sequences
+        if config.head_relative_hands {
+            if let Some((i, s)) = sequences
                 .iter()
-                .map(|s| crate::scaling::torso_scaled(s.poses))
-                .collect();
+                .enumerate()
+                .find(|(_, s)| s.poses.ncols() != crate::scaling::TORSO_SCALED_DIM)
+            {
+                return Err(crate::ConfigError::BadValue {
+                    table: "top level".into(),
+                    key: "head_relative_hands".into(),
+                    message: format!(
+                        "needs frames of 39 hip-relative joint values (13 joints x 3); sequence {i} has {}",
+                        s.poses.ncols()
+                    ),
+                }
+                .into());
+            }
+        }
+        // Every entry prepares the raw frames (crate::scaling); training on prepared copies.
+        let prepared: Vec<Option<Array2<f64>>> = sequences
+            .iter()
+            .map(|s| crate::scaling::prepared(config, s.poses))
+            .collect();
+        if prepared.iter().any(Option::is_some) {
             let views: Vec<TrainingSequence<'_>> = sequences
                 .iter()
-                .zip(&scaled)
+                .zip(&prepared)
                 .map(|(s, p)| TrainingSequence {
-                    poses: p.view(),
+                    poses: p.as_ref().expect("all or none prepared").view(),
                     label: s.label,
                     frame_labels: s.frame_labels,
                 })
@@ -57,7 +74,9 @@ impl Hierarchy {
     ) -> Result<(Hierarchy, TrainingReport)> {
         let started = Instant::now();
         config.validate()?;
+        // The width the layers read; the raw frames have `pose_dim - (6 if head-relative hands)`.
         let pose_dim = check_sequences(sequences, class_names.len())?;
+        let input_dim = pose_dim - crate::scaling::feature_dim(config, 0);
         let motion_dim = config
             .motion
             .dim(pose_dim)
@@ -122,7 +141,7 @@ impl Hierarchy {
 
         let mut model = Hierarchy {
             config: config.clone(),
-            pose_dim,
+            pose_dim: input_dim,
             pose_scaler,
             motion_scaler,
             layers: Vec::new(),
@@ -301,7 +320,7 @@ impl Hierarchy {
     /// Normalised pose and motion of a sequence (no BMUs yet).
     pub(crate) fn normalise(&self, poses: ArrayView2<'_, f64>) -> Trace {
         let frames = poses.nrows();
-        let d = self.pose_dim;
+        let d = self.feature_dim();
         let md = self.motion_dim();
         let mut pose = Array2::zeros((frames, d));
         let mut motion = Array2::zeros((frames, md));
@@ -442,13 +461,8 @@ impl Hierarchy {
             c.validate()?;
         }
         self.check_poses(poses)?;
-        let scaled;
-        let poses = if self.config.torso_scaling {
-            scaled = crate::scaling::torso_scaled(poses);
-            scaled.view()
-        } else {
-            poses
-        };
+        let prepared = crate::scaling::prepared(&self.config, poses);
+        let poses = prepared.as_ref().map_or(poses, |p| p.view());
         let mut trace = self.normalise(poses);
         for l in &self.layers {
             let bmus = self.layer_bmus(l, &trace)?;
@@ -589,8 +603,14 @@ impl Hierarchy {
     pub fn motion_dim(&self) -> usize {
         self.config
             .motion
-            .dim(self.pose_dim)
+            .dim(self.feature_dim())
             .expect("checked in training and on load")
+    }
+
+    /// The width of the frames its layers read: the raw pose width plus the 6 values of
+    /// [`crate::ArchitectureConfig::head_relative_hands`] when set ([`crate::scaling::frame_features`]).
+    pub fn feature_dim(&self) -> usize {
+        crate::scaling::feature_dim(&self.config, self.pose_dim)
     }
 
     /// The motion scaler.

@@ -156,6 +156,7 @@ fn streaming_equals_batch_and_save_load_keeps_predictions() {
     speed.motion = hierarchy::MotionEncoding::Speed;
     speed.motion_lag = 3;
     speed.torso_scaling = true;
+    speed.head_relative_hands = true;
     assert_eq!(
         ArchitectureConfig::from_toml_str(&speed.to_toml_string()).unwrap(),
         speed
@@ -870,4 +871,53 @@ fn joint_speeds_as_the_motion() {
     let err = Hierarchy::train(&config, &names, &train, &mut |_| {}).unwrap_err();
     assert!(err.to_string().contains("motion"), "{err}");
     assert!(err.to_string().contains("11"), "{err}");
+}
+
+/// `head_relative_hands`: the layers read the 39 values plus both hands minus the head (after the torso
+/// scaling); the model still reads raw 39-value frames, in batch and streaming alike, saves and loads,
+/// writes the key only when set, and refuses other widths by name.
+#[test]
+fn hands_relative_to_the_head_are_appended_inside_the_model() {
+    let mut frame = vec![0.0; 39];
+    frame[0..3].copy_from_slice(&[0.0, 4.0, 0.0]); // head
+    frame[3..6].copy_from_slice(&[0.0, 2.0, 0.0]); // neck: torso length 2
+    frame[15..18].copy_from_slice(&[1.0, 4.0, 1.0]); // left hand
+    frame[24..27].copy_from_slice(&[-2.0, 0.0, 0.0]); // right hand
+    let mut config = small(ArchitectureConfig::architecture_a());
+    assert!(!config.to_toml_string().contains("head_relative_hands"));
+    config.head_relative_hands = true;
+    config.torso_scaling = true;
+    let mut out = vec![0.0; hierarchy::scaling::feature_dim(&config, 39)];
+    assert_eq!(out.len(), 45);
+    hierarchy::scaling::frame_features(&config, &frame, &mut out);
+    assert_eq!(&out[39..45], &[0.5, 0.0, 0.5, -1.0, -2.0, 0.0]);
+    assert_eq!(out[1], 2.0);
+    let text = config.to_toml_string();
+    assert!(text.contains("head_relative_hands = true"), "{text}");
+    assert_eq!(ArchitectureConfig::from_toml_str(&text).unwrap(), config);
+    let (model, test) = train_split(&config);
+    assert_eq!((model.pose_dim(), model.feature_dim()), (39, 45));
+    assert_eq!(model.layer("pose1").unwrap().input_dim(), 45);
+    let (_, poses) = &test[0];
+    let batch = model.predict_sequence(poses.view()).unwrap();
+    let back = Hierarchy::from_bytes(&model.to_bytes().unwrap()).unwrap();
+    assert_eq!(back.predict_sequence(poses.view()).unwrap(), batch);
+    let mut stream = model.stream();
+    for (t, row) in poses.rows().into_iter().enumerate() {
+        let out = stream.push(row.as_slice().unwrap()).unwrap();
+        assert_eq!(out.label, batch.frames[t].label, "frame {t}");
+    }
+    assert!(stream.push(&[0.0; 45]).is_err());
+    let (names, seqs) = synthetic();
+    let narrow: Vec<Array2<f64>> = seqs
+        .iter()
+        .map(|(_, _, p)| p.slice(ndarray::s![.., 0..36]).to_owned())
+        .collect();
+    let train: Vec<TrainingSequence> = narrow
+        .iter()
+        .zip(&seqs)
+        .map(|(p, (_, l, _))| TrainingSequence::labelled(p.view(), *l))
+        .collect();
+    let err = Hierarchy::train(&config, &names, &train, &mut |_| {}).unwrap_err();
+    assert!(err.to_string().contains("head_relative_hands"), "{err}");
 }

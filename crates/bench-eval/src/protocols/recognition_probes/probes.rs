@@ -125,7 +125,7 @@ pub fn measure_probes(
                 nodes,
             });
         };
-        let d = model.pose_dim();
+        let d = model.feature_dim();
         let md = model.motion_dim();
         let speed = model.config().motion == hierarchy::MotionEncoding::Speed;
         add("input: pose".into(), d, None);
@@ -197,12 +197,9 @@ pub fn measure_probes(
                 } else {
                     PROBE_TEST_STEP
                 };
-                // The input as the hierarchy sees it (its torso scaling applied).
-                let input = if model.config().torso_scaling {
-                    hierarchy::torso_scaled(s.poses.view())
-                } else {
-                    s.poses.clone()
-                };
+                // The input as the hierarchy sees it (its torso scaling and head-relative hands applied).
+                let input = hierarchy::scaling::prepared(model.config(), s.poses.view())
+                    .unwrap_or_else(|| s.poses.clone());
                 for t in (start..n).step_by(step) {
                     let pose = input.row(t);
                     let prev = input.row(t.saturating_sub(model.config().motion_lag.max(1)));
