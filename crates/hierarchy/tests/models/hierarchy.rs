@@ -857,18 +857,8 @@ fn joint_speeds_as_the_motion() {
             .is_some(),
         "{label}"
     );
-    // 12 of 39 values: a multiple of 3, so speeds of 4 joints; 11 values are refused.
-    let (names, seqs) = synthetic();
-    let narrow: Vec<Array2<f64>> = seqs
-        .iter()
-        .map(|(_, _, p)| p.slice(ndarray::s![.., 0..11]).to_owned())
-        .collect();
-    let train: Vec<TrainingSequence> = narrow
-        .iter()
-        .zip(&seqs)
-        .map(|(p, (_, l, _))| TrainingSequence::labelled(p.view(), *l))
-        .collect();
-    let err = Hierarchy::train(&config, &names, &train, &mut |_| {}).unwrap_err();
+    // 11 values (not whole joints) are refused.
+    let err = train_on_first_columns(&config, 11);
     assert!(err.to_string().contains("motion"), "{err}");
     assert!(err.to_string().contains("11"), "{err}");
 }
@@ -908,16 +898,21 @@ fn hands_relative_to_the_head_are_appended_inside_the_model() {
         assert_eq!(out.label, batch.frames[t].label, "frame {t}");
     }
     assert!(stream.push(&[0.0; 45]).is_err());
+    let err = train_on_first_columns(&config, 36);
+    assert!(err.to_string().contains("head_relative_hands"), "{err}");
+}
+
+/// The error of training `config` on the synthetic sequences cut to their first `columns` values.
+fn train_on_first_columns(config: &ArchitectureConfig, columns: usize) -> HierarchyError {
     let (names, seqs) = synthetic();
     let narrow: Vec<Array2<f64>> = seqs
         .iter()
-        .map(|(_, _, p)| p.slice(ndarray::s![.., 0..36]).to_owned())
+        .map(|(_, _, p)| p.slice(ndarray::s![.., 0..columns]).to_owned())
         .collect();
     let train: Vec<TrainingSequence> = narrow
         .iter()
         .zip(&seqs)
         .map(|(p, (_, l, _))| TrainingSequence::labelled(p.view(), *l))
         .collect();
-    let err = Hierarchy::train(&config, &names, &train, &mut |_| {}).unwrap_err();
-    assert!(err.to_string().contains("head_relative_hands"), "{err}");
+    Hierarchy::train(config, &names, &train, &mut |_| {}).unwrap_err()
 }
