@@ -17,8 +17,27 @@ use crate::labels::LabelTable;
 use crate::model::{resolve, Hierarchy, Layer};
 use crate::normalize::Scaler;
 
-/// The model format this build writes and reads.
-pub const FORMAT_VERSION: u32 = 2;
+/// The newest model format this build writes and reads: version 3 has the options version 2 did not
+/// (a layer's `stride`, `motion = "speed"`, `head_relative_hands`). A model that uses none of them is
+/// written as version 2 ([`format_version`]), byte for byte as before, so builds that know only
+/// version 2 still read it and refuse, by its version, a model they would misread.
+pub const FORMAT_VERSION: u32 = 3;
+
+/// The older model format this build still reads and writes (see [`FORMAT_VERSION`]).
+pub const FORMAT_VERSION_2: u32 = 2;
+
+/// The format a model of `config` is written in: [`FORMAT_VERSION`] when it uses an option version 2
+/// lacks, else [`FORMAT_VERSION_2`].
+pub fn format_version(config: &crate::ArchitectureConfig) -> u32 {
+    let newer = config.head_relative_hands
+        || config.motion != crate::MotionEncoding::Difference
+        || config.layers.iter().any(|l| l.stride != 1);
+    if newer {
+        FORMAT_VERSION
+    } else {
+        FORMAT_VERSION_2
+    }
+}
 
 /// The magic string at the head of every model file.
 pub const MAGIC: &str = "hierarchy/model";
@@ -61,7 +80,7 @@ impl Hierarchy {
         }
         let file = ModelFile {
             magic: MAGIC.into(),
-            format_version: FORMAT_VERSION,
+            format_version: format_version(&self.config),
             config: self.config.clone(),
             pose_dim: self.pose_dim,
             pose_scaler: self.pose_scaler.clone(),
@@ -79,8 +98,11 @@ impl Hierarchy {
     pub fn from_bytes(bytes: &[u8]) -> Result<Hierarchy> {
         let (document, integrity) =
             som_core::persist::unseal(bytes).map_err(SnapshotError::from)?;
-        som_core::persist::check_header(document, MAGIC, FORMAT_VERSION)
-            .map_err(SnapshotError::from)?;
+        match som_core::persist::check_header(document, MAGIC, FORMAT_VERSION) {
+            Err(som_core::persist::HeaderError::Version { found, .. })
+                if found == FORMAT_VERSION_2 => {}
+            other => other.map_err(SnapshotError::from)?,
+        }
         som_core::persist::require_checksum(integrity).map_err(SnapshotError::from)?;
         let file: ModelFile =
             rmp_serde::from_slice(document).map_err(|e| SnapshotError::Decode(e.to_string()))?;
@@ -88,6 +110,13 @@ impl Hierarchy {
         file.config
             .validate()
             .map_err(|e| invalid(format!("config: {e}")))?;
+        if file.format_version != format_version(&file.config) {
+            return Err(invalid(format!(
+                "format version {} for a model whose options need version {}",
+                file.format_version,
+                format_version(&file.config)
+            )));
+        }
         if file.pose_dim == 0 {
             return Err(invalid("pose dimension 0".into()));
         }

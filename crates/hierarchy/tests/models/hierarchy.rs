@@ -916,3 +916,42 @@ fn train_on_first_columns(config: &ArchitectureConfig, columns: usize) -> Hierar
         .collect();
     Hierarchy::train(config, &names, &train, &mut |_| {}).unwrap_err()
 }
+
+/// The model format: version 2 for a model without the options version 2 lacks (byte for byte as
+/// before, so older builds read it), version 3 with a stride, joint speeds or head-relative hands; a
+/// version-3 model relabelled as version 2 (which an older build would misread) is refused.
+#[test]
+fn models_with_the_newer_options_are_written_as_format_3() {
+    use hierarchy::snapshot::{format_version, FORMAT_VERSION, FORMAT_VERSION_2};
+    let plain = small(ArchitectureConfig::architecture_a());
+    assert_eq!(format_version(&plain), FORMAT_VERSION_2);
+    for spec in ["hands", "speed", "stride2"] {
+        let c = hierarchy::config::variant::variant(&plain, spec).unwrap();
+        assert_eq!(format_version(&c), FORMAT_VERSION, "{spec}");
+    }
+    let config = hierarchy::config::variant::variant(&plain, "hands").unwrap();
+    let (model, _) = train_split(&config);
+    let bytes = model.to_bytes().unwrap();
+    let relabelled = with_version(&bytes, FORMAT_VERSION_2 as u8);
+    let err = Hierarchy::from_bytes(&relabelled).unwrap_err().to_string();
+    assert!(err.contains("format version 2"), "{err}");
+    // The same document with its version set back to 3 loads (the relabelling alone broke it).
+    let back = with_version(&relabelled, FORMAT_VERSION as u8);
+    assert_eq!(back, bytes);
+    assert!(Hierarchy::from_bytes(&back).is_ok());
+}
+
+/// A sealed model file with its format version (the first `format_version` key's fixint) set to `v`.
+fn with_version(bytes: &[u8], v: u8) -> Vec<u8> {
+    let (document, _) = som_core::persist::unseal(bytes).unwrap();
+    let mut document = document.to_vec();
+    let key = b"format_version";
+    let at = document
+        .windows(key.len())
+        .position(|w| w == key)
+        .expect("the version key")
+        + key.len();
+    assert!(document[at] <= 0x7f, "a positive fixint");
+    document[at] = v;
+    som_core::persist::seal(document)
+}
