@@ -51,7 +51,9 @@ pub fn prepared(config: &ArchitectureConfig, poses: ArrayView2<'_, f64>) -> Opti
     let d = feature_dim(config, poses.ncols());
     let mut out = Array2::zeros((poses.nrows(), d));
     for (row, mut o) in poses.outer_iter().zip(out.outer_iter_mut()) {
-        let raw = row.to_vec();
+        let raw = row
+            .as_slice()
+            .map_or_else(|| row.to_vec().into(), std::borrow::Cow::Borrowed);
         frame_features(config, &raw, o.as_slice_mut().expect("standard layout"));
     }
     Some(out)

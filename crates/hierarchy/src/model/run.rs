@@ -120,12 +120,13 @@ impl Hierarchy {
                         .map(|(a, b)| a - b)
                         .collect(),
                     m => {
+                        let row = |i: usize| {
+                            let r = s.poses.row(i);
+                            r.to_slice()
+                                .map_or_else(|| r.to_vec().into(), std::borrow::Cow::Borrowed)
+                        };
                         let mut out = vec![0.0; motion_dim];
-                        m.encode(
-                            &s.poses.row(t).to_vec(),
-                            &s.poses.row(t.saturating_sub(lag)).to_vec(),
-                            &mut out,
-                        );
+                        m.encode(&row(t), &row(t.saturating_sub(lag)), &mut out);
                         out
                     }
                 };
