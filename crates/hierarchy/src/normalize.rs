@@ -184,15 +184,6 @@ impl Scaler {
         }
     }
 
-    /// Scales the difference `x - prev` (the motion) into `out`, without the offset: motion is a
-    /// difference, so its scaler subtracts its own offset after differencing.
-    #[inline]
-    pub fn apply_difference(&self, x: &[f64], prev: &[f64], out: &mut [f64]) {
-        for (i, o) in out.iter_mut().enumerate() {
-            *o = (x[i] - prev[i] - self.offset[i]) * self.factor[i];
-        }
-    }
-
     /// Checks a loaded scaler: `dim` offsets and factors, all finite, and every factor non-zero.
     pub fn validate(&self, dim: usize) -> Result<(), String> {
         if self.offset.len() != dim || self.factor.len() != dim {
@@ -239,8 +230,6 @@ mod tests {
         let mut out = [0.0];
         s.apply(&[3.0], &mut out);
         assert!((out[0] - 1.0).abs() < 1e-12);
-        s.apply_difference(&[4.0], &[2.0], &mut out);
-        assert!((out[0] - 0.0).abs() < 1e-12);
     }
 
     #[test]

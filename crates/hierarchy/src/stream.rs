@@ -60,7 +60,7 @@ pub struct Stream<'m> {
     motion_capacity: usize,
     /// The motion's width ([`Hierarchy::motion_dim`]).
     motion_dim: usize,
-    /// One frame's raw motion before scaling (only the speed encoding uses it).
+    /// One frame's raw motion before scaling.
     motion_raw: Vec<f64>,
     /// One frame as the layers read it ([`crate::scaling::frame_features`]).
     features: Vec<f64>,
@@ -88,8 +88,7 @@ impl<'m> Stream<'m> {
         let mut motion_capacity = 1;
         let mut layer_capacity = vec![1usize; layers.len()];
         for l in layers {
-            // The frames a window spans: (q - 1) s + 1.
-            let span = (l.window - 1) * l.stride + 1;
+            let span = l.span();
             for s in &l.sources {
                 match *s {
                     Source::Pose => pose_capacity = pose_capacity.max(span),
@@ -206,16 +205,10 @@ impl<'m> Stream<'m> {
             let md = self.motion_dim;
             let slot = (t % self.motion_capacity) * md;
             let prev = &self.raw_ring[raw_slot..raw_slot + d];
-            let out = &mut self.motion_ring[slot..slot + md];
-            match model.config.motion {
-                crate::MotionEncoding::Difference => {
-                    model.motion_scaler.apply_difference(pose, prev, out)
-                }
-                m => {
-                    m.encode(pose, prev, &mut self.motion_raw);
-                    model.motion_scaler.apply(&self.motion_raw, out);
-                }
-            }
+            model.config.motion.encode(pose, prev, &mut self.motion_raw);
+            model
+                .motion_scaler
+                .apply(&self.motion_raw, &mut self.motion_ring[slot..slot + md]);
         }
         let own = (t % self.lag) * d;
         self.raw_ring[own..own + d].copy_from_slice(pose);

@@ -62,6 +62,10 @@ impl Layer {
     pub fn stride(&self) -> usize {
         self.stride
     }
+    /// The frames a window spans: (q - 1) s + 1 (what a stream keeps of each input).
+    pub fn span(&self) -> usize {
+        (self.window - 1) * self.stride + 1
+    }
     /// The network's input dimension.
     pub fn input_dim(&self) -> usize {
         self.input_dim

@@ -110,26 +110,15 @@ impl Hierarchy {
         let lag = config.motion_lag.max(1);
         for s in sequences {
             for t in 1..s.poses.nrows() {
-                let d: Vec<f64> = match config.motion {
-                    // The chapter's differences, as they always were computed.
-                    crate::MotionEncoding::Difference => s
-                        .poses
-                        .row(t)
-                        .iter()
-                        .zip(s.poses.row(t.saturating_sub(lag)).iter())
-                        .map(|(a, b)| a - b)
-                        .collect(),
-                    m => {
-                        let row = |i: usize| {
-                            let r = s.poses.row(i);
-                            r.to_slice()
-                                .map_or_else(|| r.to_vec().into(), std::borrow::Cow::Borrowed)
-                        };
-                        let mut out = vec![0.0; motion_dim];
-                        m.encode(&row(t), &row(t.saturating_sub(lag)), &mut out);
-                        out
-                    }
+                let row = |i: usize| {
+                    let r = s.poses.row(i);
+                    r.to_slice()
+                        .map_or_else(|| r.to_vec().into(), std::borrow::Cow::Borrowed)
                 };
+                let mut d = vec![0.0; motion_dim];
+                config
+                    .motion
+                    .encode(&row(t), &row(t.saturating_sub(lag)), &mut d);
                 motion_rows.push(d);
             }
         }
@@ -339,16 +328,11 @@ impl Hierarchy {
                 prev.iter_mut()
                     .zip(poses.row(t.saturating_sub(lag)).iter())
                     .for_each(|(r, v)| *r = *v);
-                let out = motion.row_mut(t).into_slice().expect("standard layout");
-                match self.config.motion {
-                    crate::MotionEncoding::Difference => {
-                        self.motion_scaler.apply_difference(&raw, &prev, out)
-                    }
-                    m => {
-                        m.encode(&raw, &prev, &mut encoded);
-                        self.motion_scaler.apply(&encoded, out);
-                    }
-                }
+                self.config.motion.encode(&raw, &prev, &mut encoded);
+                self.motion_scaler.apply(
+                    &encoded,
+                    motion.row_mut(t).into_slice().expect("standard layout"),
+                );
             }
         }
         Trace {

@@ -204,10 +204,12 @@ pub fn measure_probes(
                     let pose = input.row(t);
                     let prev = input.row(t.saturating_sub(model.config().motion_lag.max(1)));
                     let mut motion = vec![0.0; md];
-                    model
-                        .config()
-                        .motion
-                        .encode(&pose.to_vec(), &prev.to_vec(), &mut motion);
+                    // `input` is an owned standard-layout array: its rows are contiguous.
+                    model.config().motion.encode(
+                        pose.to_slice().expect("standard layout"),
+                        prev.to_slice().expect("standard layout"),
+                        &mut motion,
+                    );
                     let w = |i: usize| {
                         let l = &layers[i];
                         l.network().weight(pred.layers[i][t - l.start()].node)
