@@ -242,6 +242,17 @@ pub enum DataError {
         /// Number of classes.
         classes: usize,
     },
+    /// A restricted prediction ([`crate::Hierarchy::predict_sequence_restricted`]) given no class.
+    #[error("a restriction of the labels to an empty set of classes")]
+    EmptyClassSubset,
+    /// A class id the model does not have.
+    #[error("class {class} is not one of the model's {classes} classes")]
+    UnknownClass {
+        /// The id given.
+        class: u32,
+        /// Number of classes.
+        classes: usize,
+    },
     /// A model selection without a candidate, or only candidates without readouts.
     #[error("model selection: an empty grid or a candidate without readouts")]
     NoCandidates,

@@ -265,6 +265,9 @@ pub(crate) struct Readout {
     frame: Vec<f64>,
     filled: usize,
     next: usize,
+    /// The classes a label may take (None: every class); the others are zeroed in every frame's
+    /// histogram before it is normalised ([`Readout::restricted_to`]).
+    allowed: Option<Vec<bool>>,
 }
 
 impl Readout {
@@ -280,7 +283,28 @@ impl Readout {
             frame: vec![0.0; classes],
             filled: 0,
             next: 0,
+            allowed: None,
         }
+    }
+
+    /// The same readout with its labels restricted to `classes` (ids below the class count; others are
+    /// ignored): each frame's histogram keeps only those classes and is normalised over them, the
+    /// posterior given that the label is one of them. The plain readout then reads the BMU's histogram
+    /// the same way instead of its own label.
+    pub(crate) fn restricted_to(mut self, classes: &[u32]) -> Self {
+        let mut allowed = vec![false; self.classes];
+        for &c in classes {
+            if let Some(a) = allowed.get_mut(c as usize) {
+                *a = true;
+            }
+        }
+        self.allowed = Some(allowed);
+        self
+    }
+
+    /// True when its labels are restricted ([`Readout::restricted_to`]).
+    pub(crate) fn is_restricted(&self) -> bool {
+        self.allowed.is_some()
     }
 
     /// True for the chapter's readout (the BMU's own label).
@@ -325,6 +349,12 @@ impl Readout {
                 .zip(h)
                 .for_each(|(o, &v)| *o += w * v / total);
         }
+        if let Some(allowed) = &self.allowed {
+            out.iter_mut()
+                .zip(allowed)
+                .filter(|(_, &a)| !a)
+                .for_each(|(o, _)| *o = 0.0);
+        }
         // Normalise so every frame weighs the same in the window and the sequence vote.
         let total: f64 = out.iter().sum();
         if total > 0.0 {
@@ -339,7 +369,7 @@ impl Readout {
         labels: &LabelTable,
         near: &[(usize, f64)],
     ) -> (Option<u32>, f64) {
-        if self.is_plain() {
+        if self.is_plain() && self.allowed.is_none() {
             let node = near[0].0;
             return (labels.predict(node), labels.confidence(node));
         }

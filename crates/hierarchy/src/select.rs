@@ -16,7 +16,8 @@ use serde_json::json;
 use crate::config::variant::{variant, with_subsample};
 use crate::metrics::ConfusionMatrix;
 use crate::{
-    ArchitectureConfig, ConfigError, DataError, Result, SequenceVote, SlidingVote, TrainingSequence,
+    ArchitectureConfig, ConfigError, DataError, Hierarchy, Result, SequenceVote, SlidingVote,
+    TrainingSequence,
 };
 
 /// One labelled sequence of one person, as the model selection uses it.
@@ -138,6 +139,23 @@ pub fn evaluate_candidate_readouts(
         &te.iter().collect::<Vec<_>>(),
         readouts,
     )
+}
+
+/// The candidate trained on `train` (with its mirrored training copies when it asks for them,
+/// [`Candidate::mirror`]) through [`crate::memo`]: the model [`evaluate_candidate`] tests, its report and
+/// the seconds its training took. For protocols that read a model in their own way (restricted to some of
+/// its classes, say, [`crate::Hierarchy::predict_sequence_restricted`]).
+pub fn train_candidate(
+    candidate: &Candidate,
+    classes: &[String],
+    train: &[&LabelledSequence],
+) -> Result<(Hierarchy, crate::TrainingReport, f64)> {
+    let (tr, _) = candidate_sets(candidate, train, &[]);
+    let seqs: Vec<TrainingSequence> = tr
+        .iter()
+        .map(|s| TrainingSequence::labelled(s.poses.view(), s.label))
+        .collect();
+    crate::memo::train_memoised(&candidate.config, classes, &seqs)
 }
 
 /// Trains `config` on `train` and tests on `test` (with the config's own readout).

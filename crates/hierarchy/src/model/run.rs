@@ -438,6 +438,47 @@ impl Hierarchy {
         poses: ArrayView2<'_, f64>,
         readouts: &[(usize, usize)],
     ) -> Result<Vec<SequencePrediction>> {
+        let mut out = self.predict_inner(poses, readouts, &[None])?;
+        Ok(out.pop().expect("one restriction"))
+    }
+
+    /// [`Hierarchy::predict_sequence_readouts`] with the labels restricted to a subset of the classes,
+    /// once for each subset of `restrictions` (class ids; the layers run once): every frame's label
+    /// histogram keeps only the subset's classes and is normalised over them, so the frame labels, the
+    /// decisions and the sequence's label are all among them (the label given that it is one of the
+    /// subset's: the context a deployment knows, a room's activities, say). Labels keep the model's
+    /// class ids. Result `[restriction][readout]`. A subset with every class gives what
+    /// [`Hierarchy::predict_sequence_readouts`] gives, apart from the plain readout's ties (it reads the
+    /// BMU's histogram, not its stored label). An empty subset, or an id that is not a class, is an error.
+    pub fn predict_sequence_restricted(
+        &self,
+        poses: ArrayView2<'_, f64>,
+        readouts: &[(usize, usize)],
+        restrictions: &[&[u32]],
+    ) -> Result<Vec<Vec<SequencePrediction>>> {
+        let classes = self.labels.classes();
+        for r in restrictions {
+            if r.is_empty() {
+                return Err(DataError::EmptyClassSubset.into());
+            }
+            if let Some(&bad) = r.iter().find(|&&c| c as usize >= classes) {
+                return Err(DataError::UnknownClass {
+                    class: bad,
+                    classes,
+                }
+                .into());
+            }
+        }
+        let restrictions: Vec<Option<&[u32]>> = restrictions.iter().map(|r| Some(*r)).collect();
+        self.predict_inner(poses, readouts, &restrictions)
+    }
+
+    fn predict_inner(
+        &self,
+        poses: ArrayView2<'_, f64>,
+        readouts: &[(usize, usize)],
+        restrictions: &[Option<&[u32]>],
+    ) -> Result<Vec<Vec<SequencePrediction>>> {
         // Each readout under the config's own rules (ranges; k > 1 only over a top without context).
         for &(k, w) in readouts {
             let mut c = self.config.clone();
@@ -488,67 +529,74 @@ impl Hierarchy {
                 .map(|b| vec![(b.node, b.distance)])
                 .collect()
         };
-        let mut out = Vec::with_capacity(readouts.len());
-        for &(k, w) in readouts {
-            let mut readout = Readout::new(k, w, classes);
-            let mut frames = Vec::with_capacity(poses.nrows());
-            let mut block = DecisionBlock::new(classes, self.config.decision_interval);
-            let mut decisions = Vec::new();
-            let mut sequence_sum = vec![0.0; classes];
-            for t in 0..poses.nrows() {
-                let fp = if t >= top.start {
-                    let b = top_bmus[t - top.start];
-                    let (label, confidence) = readout.push(&self.labels, &near[t - top.start]);
-                    if let Some(d) = block.push(t, label, confidence) {
-                        decisions.push(d);
-                    }
-                    // Both votes are formed (the summed histograms cost one pass over the classes);
-                    // the configuration's gives `label`.
-                    if readout.neighbours() > 1 {
-                        let h = readout.last_frame();
-                        sequence_sum.iter_mut().zip(h).for_each(|(s, &v)| *s += v);
-                    } else {
-                        // The BMU's histogram, as before the readout options.
-                        let h = self.labels.histogram(b.node);
-                        let total: f64 = h.iter().sum();
-                        if total > 0.0 {
-                            sequence_sum
-                                .iter_mut()
-                                .zip(h)
-                                .for_each(|(s, &v)| *s += v / total);
+        let mut all = Vec::with_capacity(restrictions.len());
+        for restriction in restrictions {
+            let mut out = Vec::with_capacity(readouts.len());
+            for &(k, w) in readouts {
+                let mut readout = Readout::new(k, w, classes);
+                if let Some(r) = restriction {
+                    readout = readout.restricted_to(r);
+                }
+                let mut frames = Vec::with_capacity(poses.nrows());
+                let mut block = DecisionBlock::new(classes, self.config.decision_interval);
+                let mut decisions = Vec::new();
+                let mut sequence_sum = vec![0.0; classes];
+                for t in 0..poses.nrows() {
+                    let fp = if t >= top.start {
+                        let b = top_bmus[t - top.start];
+                        let (label, confidence) = readout.push(&self.labels, &near[t - top.start]);
+                        if let Some(d) = block.push(t, label, confidence) {
+                            decisions.push(d);
                         }
-                    }
-                    FramePrediction {
-                        frame: t,
-                        label,
-                        confidence,
-                        node: Some(b.node),
-                        activity: b.activity,
-                    }
-                } else {
-                    FramePrediction {
-                        frame: t,
-                        label: None,
-                        confidence: 0.0,
-                        node: None,
-                        activity: 0.0,
-                    }
+                        // Both votes are formed (the summed histograms cost one pass over the classes);
+                        // the configuration's gives `label`.
+                        if readout.neighbours() > 1 || readout.is_restricted() {
+                            let h = readout.last_frame();
+                            sequence_sum.iter_mut().zip(h).for_each(|(s, &v)| *s += v);
+                        } else {
+                            // The BMU's histogram, as before the readout options.
+                            let h = self.labels.histogram(b.node);
+                            let total: f64 = h.iter().sum();
+                            if total > 0.0 {
+                                sequence_sum
+                                    .iter_mut()
+                                    .zip(h)
+                                    .for_each(|(s, &v)| *s += v / total);
+                            }
+                        }
+                        FramePrediction {
+                            frame: t,
+                            label,
+                            confidence,
+                            node: Some(b.node),
+                            activity: b.activity,
+                        }
+                    } else {
+                        FramePrediction {
+                            frame: t,
+                            label: None,
+                            confidence: 0.0,
+                            node: None,
+                            activity: 0.0,
+                        }
+                    };
+                    frames.push(fp);
+                }
+                let votes = SequenceVotes {
+                    majority: majority(decisions.iter().map(|d| d.label), classes),
+                    histograms: argmax(&sequence_sum).0,
                 };
-                frames.push(fp);
+                out.push(SequencePrediction {
+                    frames,
+                    decisions,
+                    label: votes.get(self.config.sequence_vote),
+                    votes,
+                    layers: trace.bmus.clone(),
+                });
             }
-            let votes = SequenceVotes {
-                majority: majority(decisions.iter().map(|d| d.label), classes),
-                histograms: argmax(&sequence_sum).0,
-            };
-            out.push(SequencePrediction {
-                frames,
-                decisions,
-                label: votes.get(self.config.sequence_vote),
-                votes,
-                layers: trace.bmus.clone(),
-            });
+            all.push(out);
         }
-        Ok(out)
+        Ok(all)
     }
 
     /// The configuration it was trained with.

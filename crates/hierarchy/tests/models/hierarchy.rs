@@ -274,6 +274,61 @@ fn the_default_readout_is_the_chapters_and_readouts_score_without_retraining() {
 }
 
 #[test]
+fn restricted_predictions_keep_to_their_classes_and_every_class_is_the_plain_soft_readout() {
+    let plain = small(ArchitectureConfig::architecture_a());
+    let (model, test) = train_split(&plain);
+    let classes = model.class_names().len() as u32;
+    let every: Vec<u32> = (0..classes).collect();
+    let pair = [1u32, 3];
+    let readouts = [(1, 1), (5, 9), (3, 1)];
+    let mut moved = 0;
+    for (_, poses) in &test {
+        let free = model
+            .predict_sequence_readouts(poses.view(), &readouts)
+            .unwrap();
+        let r = model
+            .predict_sequence_restricted(poses.view(), &readouts, &[&every, &pair])
+            .unwrap();
+        assert_eq!((r.len(), r[0].len()), (2, readouts.len()));
+        // Every class allowed: the soft readouts are the unrestricted ones to the bit.
+        assert_eq!(r[0][1], free[1]);
+        assert_eq!(r[0][2], free[2]);
+        for p in &r[1] {
+            assert_eq!(p.layers, free[0].layers);
+            for f in &p.frames {
+                assert!(f.label.is_none_or(|l| pair.contains(&l)), "{:?}", f.label);
+            }
+            assert!(p.label.is_none_or(|l| pair.contains(&l)));
+            assert!(p.votes.majority.is_none_or(|l| pair.contains(&l)));
+            assert!(p.votes.histograms.is_none_or(|l| pair.contains(&l)));
+        }
+        // A frame whose free label is among the pair keeps it under the plain readout (the
+        // restriction only renormalises), unless the BMU's stored label broke a tie differently.
+        for (a, b) in r[1][0].frames.iter().zip(&free[0].frames) {
+            if b.label.is_some_and(|l| pair.contains(&l)) {
+                assert_eq!(a.label, b.label, "frame {}", a.frame);
+            } else if a.label != b.label {
+                moved += 1;
+            }
+        }
+    }
+    assert!(moved > 0, "the restriction changed no frame");
+    // An empty subset or an id that is no class: errors, not panics.
+    let poses = test[0].1.view();
+    let err = model
+        .predict_sequence_restricted(poses, &[(1, 1)], &[&[]])
+        .unwrap_err();
+    assert!(err.to_string().contains("empty"), "{err}");
+    let err = model
+        .predict_sequence_restricted(poses, &[(1, 1)], &[&[0, classes]])
+        .unwrap_err();
+    assert!(
+        err.to_string().contains(&format!("class {classes}")),
+        "{err}"
+    );
+}
+
+#[test]
 fn presets_parse_to_the_builtin_configs_and_round_trip() {
     let a = ArchitectureConfig::from_toml_str(presets::ARCHITECTURE_A).unwrap();
     assert_eq!(a, ArchitectureConfig::architecture_a());

@@ -7,9 +7,11 @@
 //! (its grid and readout grid, leave-one-training-person-out on the chapter's split's training persons,
 //! all 13 classes), run once. Re-running it per location and fold would cost 20 selections.
 
-use super::cad60::{base_a, grid_section, header, pct, write};
+use super::cad60::{base_a, grid_table, header, pct, readout_section, write};
 use super::*;
 use crate::protocols::recognition_probes::{frame_knn, sequence_linear};
+use hierarchy::metrics::ConfusionMatrix;
+use hierarchy::select::train_candidate;
 
 /// The words of `cad60-locations` (prose/cad60-locations.toml).
 pub const LOCATIONS_PROSE: &str = include_str!("../prose/cad60-locations.toml");
@@ -189,22 +191,32 @@ fn harmonic(p: f64, r: f64) -> f64 {
     }
 }
 
-/// Trains and tests `candidate` and both baselines on one location with `test_person` left out.
-pub fn location_fold(
-    candidate: &Candidate,
+/// Both baselines on one location with `test_person` left out, trained on the location's recordings
+/// (the literature's way: each location its own classification); the hierarchy's fields stay 0.
+pub fn location_baselines(task: &LocationTask, test_person: u32) -> Result<FoldScores> {
+    let (train, test) = location_split(task, test_person)?;
+    let (frame, seq) = frame_knn(&task.classes, &train, &test, 1)?;
+    let (lin, _, _) = sequence_linear(&task.classes, &train, &test)?;
+    let (fm, sm) = (frame.metrics(), seq.metrics());
+    Ok(FoldScores {
+        knn_precision: fm.precision_macro,
+        knn_recall: fm.recall_macro,
+        knn_f: fm.f_score,
+        knn_sequence_accuracy: sm.accuracy,
+        linear_sequence_accuracy: lin.metrics().accuracy,
+        ..Default::default()
+    })
+}
+
+/// A location's recordings without and with `test_person`; an error when either side is empty.
+fn location_split(
     task: &LocationTask,
     test_person: u32,
-) -> Result<FoldScores> {
-    let train: Vec<&LabelledSequence> = task
+) -> Result<(Vec<&LabelledSequence>, Vec<&LabelledSequence>)> {
+    let (test, train): (Vec<&LabelledSequence>, Vec<&LabelledSequence>) = task
         .sequences
         .iter()
-        .filter(|s| s.subject != test_person)
-        .collect();
-    let test: Vec<&LabelledSequence> = task
-        .sequences
-        .iter()
-        .filter(|s| s.subject == test_person)
-        .collect();
+        .partition(|s| s.subject == test_person);
     if train.is_empty() || test.is_empty() {
         anyhow::bail!(
             "location {}: leaving person {test_person} out leaves {} training and {} test recordings",
@@ -213,30 +225,139 @@ pub fn location_fold(
             test.len()
         );
     }
-    let e = evaluate_candidate(candidate, &task.classes, &train, &test)
-        .with_context(|| format!("location {}, person {test_person} left out", task.name))?;
-    let m = e.confusion.metrics();
-    let (frame, seq) = frame_knn(&task.classes, &train, &test, 1)?;
-    let (lin, _, _) = sequence_linear(&task.classes, &train, &test)?;
-    let (fm, sm) = (frame.metrics(), seq.metrics());
-    Ok(FoldScores {
-        precision: m.precision_macro,
-        recall: m.recall_macro,
-        f: m.f_score,
-        sequence_accuracy: e.sequence_confusion.metrics().accuracy,
-        knn_precision: fm.precision_macro,
-        knn_recall: fm.recall_macro,
-        knn_f: fm.f_score,
-        knn_sequence_accuracy: sm.accuracy,
-        linear_sequence_accuracy: lin.metrics().accuracy,
-    })
+    Ok((train, test))
 }
 
-/// Every (location, test person) fold, in parallel; result `[location][fold]` in the order of `tasks`
-/// and `test_persons` (independent of the thread count: each fold is deterministic).
+/// What one model, restricted to one location's activities, did on that location's recordings of the
+/// persons left out, with one readout (labels are the location's: indices into its classes).
+#[derive(Debug, Clone)]
+pub struct Restricted {
+    /// Per decision.
+    pub frames: ConfusionMatrix,
+    /// Per decision, the majority of the last [`WINDOW_FRAMES`] frames' decisions.
+    pub window: ConfusionMatrix,
+    /// Per recording, the majority of its decisions.
+    pub majority: ConfusionMatrix,
+    /// Per recording, the argmax of its summed label histograms.
+    pub histograms: ConfusionMatrix,
+}
+
+impl Restricted {
+    /// The hierarchy's fields of a fold: macro precision and recall per decision, F the harmonic of the
+    /// two, and per recording the accuracy of `vote`.
+    pub fn fold_scores(&self, vote: SequenceVote) -> FoldScores {
+        let m = self.frames.metrics();
+        let seq = match vote {
+            SequenceVote::Majority => &self.majority,
+            SequenceVote::Histograms => &self.histograms,
+        };
+        FoldScores {
+            precision: m.precision_macro,
+            recall: m.recall_macro,
+            f: harmonic(m.precision_macro, m.recall_macro),
+            sequence_accuracy: seq.metrics().accuracy,
+            ..Default::default()
+        }
+    }
+}
+
+/// Tests `model` (trained on every activity of `classes`) on each location's recordings of the persons
+/// `left_out`, its labels restricted to the location's activities
+/// ([`hierarchy::Hierarchy::predict_sequence_restricted`]: the label given that it is one of the
+/// location's), with each of `readouts`. Result `[readout][location]`. A location without a recording
+/// of those persons is an error.
+pub fn restricted_scores(
+    model: &hierarchy::Hierarchy,
+    classes: &[String],
+    tasks: &[LocationTask],
+    left_out: &[u32],
+    readouts: &[(usize, usize)],
+) -> Result<Vec<Vec<Restricted>>> {
+    let w = (WINDOW_FRAMES / model.config().decision_interval.max(1)).max(1);
+    let mut out: Vec<Vec<Restricted>> = (0..readouts.len()).map(|_| Vec::new()).collect();
+    for task in tasks {
+        let allowed: Vec<u32> = task
+            .classes
+            .iter()
+            .map(|c| {
+                classes
+                    .iter()
+                    .position(|d| d == c)
+                    .map(|i| i as u32)
+                    .ok_or_else(|| {
+                        anyhow::anyhow!(
+                            "location {}: activity {c:?} is not a class of the model",
+                            task.name
+                        )
+                    })
+            })
+            .collect::<Result<_>>()?;
+        let local = |l: Option<u32>| {
+            l.and_then(|l| allowed.iter().position(|&a| a == l))
+                .map(|i| i as u32)
+        };
+        let empty = || ConfusionMatrix::new(&task.classes);
+        let mut scores: Vec<Restricted> = readouts
+            .iter()
+            .map(|_| Restricted {
+                frames: empty(),
+                window: empty(),
+                majority: empty(),
+                histograms: empty(),
+            })
+            .collect();
+        let mut any = false;
+        for s in task
+            .sequences
+            .iter()
+            .filter(|s| left_out.contains(&s.subject))
+        {
+            any = true;
+            let mut p = model
+                .predict_sequence_restricted(s.poses.view(), readouts, &[&allowed])
+                .with_context(|| format!("location {}, recording {}", task.name, s.id))?;
+            for (sc, p) in scores.iter_mut().zip(p.pop().expect("one restriction")) {
+                let labels: Vec<Option<u32>> = p.decisions.iter().map(|d| local(d.label)).collect();
+                for &l in &labels {
+                    sc.frames.add(s.label, l);
+                }
+                for l in sliding_majority(&labels, w, task.classes.len()) {
+                    sc.window.add(s.label, l);
+                }
+                sc.majority.add(s.label, local(p.votes.majority));
+                sc.histograms.add(s.label, local(p.votes.histograms));
+            }
+        }
+        if !any {
+            anyhow::bail!(
+                "location {}: no recording of the persons {left_out:?}",
+                task.name
+            );
+        }
+        for (o, sc) in out.iter_mut().zip(scores) {
+            o.push(sc);
+        }
+    }
+    Ok(out)
+}
+
+/// The sequences of `data` without the persons `left_out`.
+fn without<'a>(data: &'a Data, left_out: &[u32]) -> Vec<&'a LabelledSequence> {
+    data.sequences
+        .iter()
+        .filter(|s| !left_out.contains(&s.subject))
+        .collect()
+}
+
+/// Every (location, test person) fold; result `[location][fold]` in the order of `tasks` and
+/// `test_persons`. Per test person the hierarchy is trained once on every activity of the other persons
+/// ([`restricted_scores`]: restricted to each location's activities, with the candidate's readout and
+/// vote); the baselines per location ([`location_baselines`]). In parallel, independent of the thread
+/// count (each fold is deterministic).
 pub fn location_folds(
     ctx: &Context,
     candidate: &Candidate,
+    data: &Data,
     tasks: &[LocationTask],
     test_persons: &[u32],
 ) -> Result<Vec<Vec<FoldScores>>> {
@@ -244,22 +365,247 @@ pub fn location_folds(
         .flat_map(|l| test_persons.iter().map(move |&p| (l, p)))
         .collect();
     ctx.stage(
-        "locations x persons left out (the hierarchy and both baselines each)",
-        jobs.len(),
+        format!(
+            "the hierarchy trained once a person left out (every activity) and tested per location, \
+             and both baselines per location and person ({} folds)",
+            jobs.len()
+        ),
+        test_persons.len() + jobs.len(),
     );
-    let scores = try_parallel_map(&jobs, &|&(l, p)| {
-        let s = location_fold(candidate, &tasks[l], p)?;
+    let readout = (
+        candidate.config.readout_neighbours,
+        candidate.config.frame_window,
+    );
+    let (hier, base) = rayon::join(
+        || {
+            try_parallel_map(test_persons, &|&p| {
+                let (model, _, _) =
+                    train_candidate(candidate, &data.classes, &without(data, &[p]))?;
+                let mut r = restricted_scores(&model, &data.classes, tasks, &[p], &[readout])?;
+                let r: Vec<FoldScores> = r
+                    .pop()
+                    .expect("one readout")
+                    .iter()
+                    .map(|s| s.fold_scores(candidate.config.sequence_vote))
+                    .collect();
+                for (t, s) in tasks.iter().zip(&r) {
+                    ctx.say(format!(
+                        "hierarchy, {} without person {p}: F {:.3}, per recording {:.3}",
+                        t.name, s.f, s.sequence_accuracy
+                    ));
+                }
+                ctx.advance();
+                Ok(r)
+            })
+        },
+        || {
+            try_parallel_map(&jobs, &|&(l, p)| {
+                let s = location_baselines(&tasks[l], p)?;
+                ctx.say(format!(
+                    "baselines, {} without person {p}: 5-NN F {:.3}, logistic {:.3}",
+                    tasks[l].name, s.knn_f, s.linear_sequence_accuracy
+                ));
+                ctx.advance();
+                Ok(s)
+            })
+        },
+    );
+    let (hier, base) = (hier?, base?);
+    Ok((0..tasks.len())
+        .map(|l| {
+            test_persons
+                .iter()
+                .enumerate()
+                .map(|(i, _)| {
+                    let mut s = base[l * test_persons.len() + i];
+                    let h = hier[i][l];
+                    s.precision = h.precision;
+                    s.recall = h.recall;
+                    s.f = h.f;
+                    s.sequence_accuracy = h.sequence_accuracy;
+                    s
+                })
+                .collect()
+        })
+        .collect())
+}
+
+/// The validation scores of one readout over the folds a candidate ran (`[fold][location]`): per
+/// location the means over the folds, then the means over the locations (each F the harmonic of the
+/// mean precision and recall, as the protocol's).
+fn location_validation(folds: &[&Vec<Restricted>], own: SequenceVote) -> Validation {
+    let locations = folds.first().map_or(0, |f| f.len());
+    let mean_over = |score: &dyn Fn(&Restricted) -> FoldScores| -> FoldScores {
+        let per_location: Vec<FoldScores> = (0..locations)
+            .map(|l| FoldScores::mean(&folds.iter().map(|f| score(&f[l])).collect::<Vec<_>>()))
+            .collect();
+        FoldScores::mean(&per_location)
+    };
+    let frame = mean_over(&|r| r.fold_scores(own));
+    let window = mean_over(&|r| {
+        let m = r.window.metrics();
+        FoldScores {
+            precision: m.precision_macro,
+            recall: m.recall_macro,
+            ..Default::default()
+        }
+    });
+    let majority = mean_over(&|r| r.fold_scores(SequenceVote::Majority));
+    let histograms = mean_over(&|r| r.fold_scores(SequenceVote::Histograms));
+    Validation {
+        f_frame: frame.f,
+        f_window: window.f,
+        sequence_accuracy: frame.sequence_accuracy,
+        sequence_accuracy_majority: majority.sequence_accuracy,
+        sequence_accuracy_histograms: histograms.sequence_accuracy,
+    }
+}
+
+/// The model selection of `cad60-locations`, by its own measure: each candidate of `grid` is trained on
+/// every activity of the persons `choosers` but one and tested, restricted per location
+/// ([`restricted_scores`]), on the one left out, with every readout; scored by the protocol's measure
+/// (the mean over the locations of the F per frame, [`location_validation`]). Successive halving as
+/// [`Schedule::Halving`]: every candidate on the first fold, the better half (rounded up, by their best
+/// F over their readouts there; ties to the earlier) on the others; the choice is the best (candidate,
+/// readout) pair among those that ran every fold (ties to the earlier), and then its sequence vote by
+/// the mean accuracy per recording (a tie keeps the candidate's own). The trainings are those of the
+/// 13-class selection on the same persons (the memo serves them when it ran).
+pub fn select_locations(
+    ctx: &Context,
+    grid: &[Candidate],
+    data: &Data,
+    tasks: &[LocationTask],
+    choosers: &[u32],
+    outside: &[u32],
+) -> Result<Selection> {
+    if grid.is_empty() || grid.iter().any(|c| c.readouts.is_empty()) {
+        anyhow::bail!("the locations' model selection needs candidates with readouts");
+    }
+    let folds = validation_folds(choosers, usize::MAX);
+    let work = |&(c, f): &(usize, usize)| -> Result<Vec<Vec<Restricted>>> {
+        let candidate = &grid[c];
+        let left: Vec<u32> = folds[f].iter().chain(outside).copied().collect();
+        let (model, _, _) = train_candidate(candidate, &data.classes, &without(data, &left))?;
+        let r = restricted_scores(&model, &data.classes, tasks, &folds[f], &candidate.readouts)?;
+        let best = r
+            .iter()
+            .map(|per_loc| location_validation(&[per_loc], candidate.config.sequence_vote).f_frame)
+            .fold(f64::NEG_INFINITY, f64::max);
         ctx.say(format!(
-            "{} without person {p}: F {:.3}, per recording {:.3} (5-NN F {:.3}, logistic {:.3})",
-            tasks[l].name, s.f, s.sequence_accuracy, s.knn_f, s.linear_sequence_accuracy
+            "  {} without persons {:?}: best mean location F {best:.3}",
+            candidate.name, folds[f]
         ));
         ctx.advance();
-        Ok(s)
-    })?;
-    Ok(scores
-        .chunks(test_persons.len().max(1))
-        .map(<[FoldScores]>::to_vec)
-        .collect())
+        Ok(r)
+    };
+    let first: Vec<(usize, usize)> = (0..grid.len()).map(|c| (c, 0)).collect();
+    ctx.stage(
+        "locations' validation, first fold (every candidate; the better half goes on)",
+        first.len(),
+    );
+    let mut results = try_parallel_map(&first, &work)?;
+    let mut jobs = first;
+    if folds.len() > 1 {
+        let mut ranked: Vec<(usize, f64)> = results
+            .iter()
+            .enumerate()
+            .map(|(c, r)| {
+                let best = r
+                    .iter()
+                    .map(|per_loc| {
+                        location_validation(&[per_loc], grid[c].config.sequence_vote).f_frame
+                    })
+                    .fold(f64::NEG_INFINITY, f64::max);
+                (c, best)
+            })
+            .collect();
+        ranked.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+        let keep = grid.len().div_ceil(2);
+        let rest: Vec<(usize, usize)> = ranked[..keep]
+            .iter()
+            .flat_map(|&(c, _)| (1..folds.len()).map(move |f| (c, f)))
+            .collect();
+        ctx.stage(
+            "locations' validation, other folds (the better half of the candidates)",
+            rest.len(),
+        );
+        results.extend(try_parallel_map(&rest, &work)?);
+        jobs.extend(rest);
+    }
+    let mut scores = Vec::with_capacity(grid.len());
+    let mut ran = Vec::with_capacity(grid.len());
+    let mut best: Option<(usize, usize, f64)> = None;
+    for (c, candidate) in grid.iter().enumerate() {
+        let mine: Vec<&Vec<Vec<Restricted>>> = jobs
+            .iter()
+            .zip(&results)
+            .filter(|((jc, _), _)| *jc == c)
+            .map(|(_, r)| r)
+            .collect();
+        let per_readout: Vec<Validation> = (0..candidate.readouts.len())
+            .map(|r| {
+                let per_fold: Vec<&Vec<Restricted>> = mine.iter().map(|m| &m[r]).collect();
+                location_validation(&per_fold, candidate.config.sequence_vote)
+            })
+            .collect();
+        if mine.len() == folds.len() {
+            for (r, v) in per_readout.iter().enumerate() {
+                if best.is_none_or(|(_, _, f)| v.f_frame > f) {
+                    best = Some((c, r, v.f_frame));
+                }
+            }
+        }
+        scores.push(per_readout);
+        ran.push(mine.len());
+    }
+    let (candidate, r, _) = best.expect("a candidate ran every fold");
+    let own = grid[candidate].config.sequence_vote;
+    let other = match own {
+        SequenceVote::Majority => SequenceVote::Histograms,
+        SequenceVote::Histograms => SequenceVote::Majority,
+    };
+    let v = scores[candidate][r];
+    let sequence_vote = if v.sequence_accuracy_by(other) > v.sequence_accuracy_by(own) {
+        other
+    } else {
+        own
+    };
+    Ok(Selection {
+        candidate,
+        readout: grid[candidate].readouts[r],
+        sequence_vote,
+        scores,
+        folds: ran,
+    })
+}
+
+/// The parameter choice's section: the locations' own selection ([`select_locations`]), its tables in
+/// the form of the 13-class selection's.
+fn location_grid_section(
+    prose: &Prose,
+    grid: &[Candidate],
+    selection: Option<&Selection>,
+    choosers: &[u32],
+    split_test: u32,
+) -> Result<String> {
+    let candidate = match selection {
+        Some(sel) => sel.chosen(grid),
+        None => grid[0].clone(),
+    };
+    let readout = match selection {
+        Some(sel) => format!("\n{}", readout_section(&grid[sel.candidate], sel)?),
+        None => String::new(),
+    };
+    prose.text(
+        "grid",
+        &[
+            ("persons", format!("{choosers:?}")),
+            ("split_test", split_test.to_string()),
+            ("table", grid_table(grid, selection)),
+            ("readout", readout),
+            ("config", candidate.config.to_toml_string()),
+        ],
+    )
 }
 
 /// `cad60-locations`.
@@ -286,19 +632,14 @@ pub fn run_cad60_locations(ctx: &Context) -> Result<Outcome> {
         .filter(|&p| p != split_test)
         .collect();
     let grid = grid(&base_a(ctx), ctx.quick, ctx.seed)?;
-    let chooser_train: Vec<&LabelledSequence> = data
-        .sequences
-        .iter()
-        .filter(|s| s.subject != split_test)
-        .collect();
     let selection = if grid.len() > 1 || grid.iter().any(|c| c.readouts.len() > 1) {
-        Some(select_scheduled(
+        Some(select_locations(
             ctx,
             &grid,
-            &data.classes,
-            &chooser_train,
-            usize::MAX,
-            Schedule::Halving,
+            &data,
+            &tasks,
+            &choosers,
+            &[split_test],
         )?)
     } else {
         None
@@ -313,7 +654,7 @@ pub fn run_cad60_locations(ctx: &Context) -> Result<Outcome> {
     } else {
         persons.clone()
     };
-    let scores = location_folds(ctx, &candidate, &tasks, &test_persons)?;
+    let scores = location_folds(ctx, &candidate, &data, &tasks, &test_persons)?;
     let per_location: Vec<FoldScores> = scores.iter().map(|s| FoldScores::mean(s)).collect();
     let avg = FoldScores::mean(&per_location);
     let total_seconds = started.elapsed().as_secs_f64();
@@ -436,7 +777,10 @@ pub fn run_cad60_locations(ctx: &Context) -> Result<Outcome> {
             })?,
         ),
         ("split_test", split_test.to_string()),
-        ("grid", grid_section(&grid, selection.as_ref(), &choosers)?),
+        (
+            "grid",
+            location_grid_section(&prose, &grid, selection.as_ref(), &choosers, split_test)?,
+        ),
         ("table", table),
         ("beside", beside),
         ("folds", markdown_table(&fold_header, &fold_rows)),
@@ -587,7 +931,7 @@ mod tests {
     }
 
     #[test]
-    fn location_folds_train_each_location_apart_and_match_one_fold_run_alone() {
+    fn location_folds_restrict_one_model_a_person_and_match_one_fold_run_alone() {
         let (classes, sequences, arch) =
             synthetic_task(&[Action::ALL[0], Action::ALL[4], Action::ALL[5]], 1, 60, 3);
         let data = Data {
@@ -604,7 +948,7 @@ mod tests {
         .unwrap();
         let candidate = Candidate {
             name: "small".into(),
-            readouts: vec![(1, 1)],
+            readouts: vec![(1, 1), (3, 5)],
             config: arch,
             mirror: false,
         };
@@ -617,7 +961,7 @@ mod tests {
             verbose: false,
             progress: Default::default(),
         };
-        let s = location_folds(&ctx, &candidate, &tasks, &[1, 3]).unwrap();
+        let s = location_folds(&ctx, &candidate, &data, &tasks, &[1, 3]).unwrap();
         assert_eq!(s.len(), 2);
         assert_eq!(s[0].len(), 2);
         for fold in s.iter().flatten() {
@@ -633,12 +977,49 @@ mod tests {
                 assert!((0.0..=1.0).contains(&v), "{fold:?}");
             }
         }
-        // The order of the results is that of (location, person), whatever the pool did.
-        assert_eq!(s[1][1], location_fold(&candidate, &tasks[1], 3).unwrap());
+        // The order of the results is that of (location, person), whatever the pool did: location
+        // two without person 3 is the model trained on every activity of the others, restricted to
+        // clap and wave, beside the baselines of that location alone.
+        let (model, _, _) =
+            train_candidate(&candidate, &data.classes, &without(&data, &[3])).unwrap();
+        let r = restricted_scores(&model, &data.classes, &tasks, &[3], &[(1, 1)]).unwrap();
+        let mut alone = location_baselines(&tasks[1], 3).unwrap();
+        let h = r[0][1].fold_scores(candidate.config.sequence_vote);
+        (
+            alone.precision,
+            alone.recall,
+            alone.f,
+            alone.sequence_accuracy,
+        ) = (h.precision, h.recall, h.f, h.sequence_accuracy);
+        assert_eq!(s[1][1], alone);
+        // Restricted to a location, every decision is one of its activities: nothing unassigned
+        // once the top has a label, and the confusion has the location's classes only.
+        assert_eq!(r[0][1].frames.classes, ["clap", "wave"]);
         // Two well-separated synthetic actions: the 5-NN gets them all.
         assert!(s[0][0].knn_sequence_accuracy > 0.99, "{:?}", s[0][0]);
         // A person without recordings is an error, not an empty fold.
-        let e = format!("{:#}", location_fold(&candidate, &tasks[0], 9).unwrap_err());
+        let e = format!("{:#}", location_baselines(&tasks[0], 9).unwrap_err());
         assert!(e.contains("person 9") && e.contains("0 test"), "{e}");
+        let e = format!(
+            "{:#}",
+            restricted_scores(&model, &data.classes, &tasks, &[9], &[(1, 1)]).unwrap_err()
+        );
+        assert!(e.contains("no recording of the persons [9]"), "{e}");
+        // The locations' own selection: both candidates on the first fold, the better one on the
+        // other; the choice ran every fold and its scores are probabilities.
+        let other = Candidate {
+            name: "other".into(),
+            readouts: vec![(1, 1)],
+            config: scale_thresholds(&candidate.config, 0.8),
+            mirror: false,
+        };
+        let grid = [candidate.clone(), other];
+        let sel = select_locations(&ctx, &grid, &data, &tasks, &[1, 2], &[3]).unwrap();
+        assert_eq!(sel.folds[sel.candidate], 2);
+        assert_eq!(sel.folds.iter().sum::<usize>(), 3);
+        for v in sel.scores.iter().flatten() {
+            assert!((0.0..=1.0).contains(&v.f_frame), "{v:?}");
+        }
+        assert!(grid[sel.candidate].readouts.contains(&sel.readout));
     }
 }
