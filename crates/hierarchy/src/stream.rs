@@ -142,6 +142,41 @@ impl<'m> Stream<'m> {
         self.readout.reset();
     }
 
+    /// Restricts the labels from here on to the classes `classes` (ids), the streaming form of
+    /// [`Hierarchy::predict_sequence_restricted`]: each frame's label histogram keeps only those classes
+    /// and is normalised over them (a room's activities, say). The readout's window starts empty; the
+    /// layers, the decision block and the vote go on. An empty list, or an id that is not a class, is an
+    /// error and leaves the stream as it was.
+    pub fn restrict_to(&mut self, classes: &[u32]) -> Result<()> {
+        let n = self.model.labels.classes();
+        if classes.is_empty() {
+            return Err(crate::DataError::EmptyClassSubset.into());
+        }
+        if let Some(&bad) = classes.iter().find(|&&c| c as usize >= n) {
+            return Err(crate::DataError::UnknownClass {
+                class: bad,
+                classes: n,
+            }
+            .into());
+        }
+        self.readout = self.fresh_readout().restricted_to(classes);
+        Ok(())
+    }
+
+    /// Lifts [`Stream::restrict_to`]: every class again, the readout's window empty.
+    pub fn unrestricted(&mut self) {
+        self.readout = self.fresh_readout();
+    }
+
+    fn fresh_readout(&self) -> Readout {
+        let c = &self.model.config;
+        Readout::new(
+            c.readout_neighbours,
+            c.frame_window,
+            self.model.labels.classes(),
+        )
+    }
+
     /// Frames pushed since the start or the last reset.
     pub fn frames(&self) -> usize {
         self.frame

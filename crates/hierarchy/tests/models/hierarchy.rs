@@ -313,6 +313,32 @@ fn restricted_predictions_keep_to_their_classes_and_every_class_is_the_plain_sof
         }
     }
     assert!(moved > 0, "the restriction changed no frame");
+    // The stream restricted the same way gives the batch's restricted labels frame by frame, with a
+    // soft readout too; lifting the restriction gives the unrestricted labels again after a reset.
+    let mut soft = plain.clone();
+    soft.readout_neighbours = 5;
+    soft.frame_window = 9;
+    let (soft_model, _) = train_split(&soft);
+    for (_, poses) in test.iter().take(3) {
+        let batch = soft_model
+            .predict_sequence_restricted(poses.view(), &[(5, 9)], &[&pair])
+            .unwrap();
+        let mut stream = soft_model.stream();
+        stream.restrict_to(&pair).unwrap();
+        for (t, row) in poses.rows().into_iter().enumerate() {
+            let out = stream.push(row.as_slice().unwrap()).unwrap();
+            assert_eq!(out.label, batch[0][0].frames[t].label, "frame {t}");
+        }
+        stream.unrestricted();
+        stream.reset();
+        let free = soft_model.predict_sequence(poses.view()).unwrap();
+        for (t, row) in poses.rows().into_iter().enumerate() {
+            let out = stream.push(row.as_slice().unwrap()).unwrap();
+            assert_eq!(out.label, free.frames[t].label, "frame {t}");
+        }
+        assert!(stream.restrict_to(&[]).is_err());
+        assert!(stream.restrict_to(&[classes]).is_err());
+    }
     // An empty subset or an id that is no class: errors, not panics.
     let poses = test[0].1.view();
     let err = model

@@ -1,6 +1,7 @@
 //! GWR against GNG, UI-PRMD, MSR Action3D and UTKinect.
 
 use super::*;
+use crate::protocols::recognition_probes::errors_line;
 
 /// The words of `cad60-gwr-vs-gng` (prose/cad60-gwr-vs-gng.toml).
 pub const GWR_GNG_PROSE: &str = include_str!("../prose/cad60-gwr-vs-gng.toml");
@@ -301,23 +302,25 @@ pub(super) fn cross_subject(
     let mut table = Vec::new();
     let persons = subjects(&train);
     let mut readout_text = String::new();
-    // Per architecture the candidates: the preset as it ran before (layer 1 on every 2nd frame) and the
-    // default grid of the CAD-60 selection (quick: the preset alone), each with its readouts; chosen in at
-    // most SELECTION_FOLDS folds of the training subjects. The test subjects never take part.
+    // Per architecture the candidates: the default grid of the CAD-60 selection, each with its readouts
+    // (quick: the preset as it ran before, layer 1 on every 2nd frame, alone); chosen in at most
+    // SELECTION_FOLDS folds of the training subjects. The test subjects never take part. (The preset
+    // ran beside the grid until session 16; on UI-PRMD it was far from the better half of the first
+    // fold, where halving stopped it, so leaving it out saves its training and changes no choice.)
     let mut grids = Vec::new();
     for (arch, base) in [("A", base_a(ctx)), ("B", base_b(ctx))] {
-        let mut config = with_subsample(&base, 2, 1);
-        config.seed = ctx.seed;
-        let preset = Candidate {
-            name: format!("preset {arch}"),
-            readouts: readout_grid(&config, ctx.quick),
-            config,
-            mirror: false,
+        let cands = if ctx.quick {
+            let mut config = with_subsample(&base, 2, 1);
+            config.seed = ctx.seed;
+            vec![Candidate {
+                name: format!("preset {arch}"),
+                readouts: readout_grid(&config, ctx.quick),
+                config,
+                mirror: false,
+            }]
+        } else {
+            grid(&base, false, ctx.seed)?
         };
-        let mut cands = vec![preset];
-        if !ctx.quick {
-            cands.extend(grid(&base, false, ctx.seed)?);
-        }
         grids.push((arch, cands));
     }
     // Both architectures' selections share one pool of trainings (no core waits for A's last fold), by
@@ -359,11 +362,36 @@ pub(super) fn cross_subject(
             })
         },
         || {
-            use crate::protocols::recognition_probes::{compute_baselines, report_baselines};
-            report_baselines(&compute_baselines(ctx, &data.classes, &train, &test)?)
+            crate::protocols::recognition_probes::compute_baselines(
+                ctx,
+                &data.classes,
+                &train,
+                &test,
+            )
         },
     );
     let finals = finals?;
+    let baselines = baselines?;
+    let mut errors = String::new();
+    for ((arch, _), e) in grids.iter().zip(&finals) {
+        errors.push_str(&prose.text(
+            "error_line",
+            &[
+                ("who", format!("architecture {arch}")),
+                ("errors", errors_line(&e.sequence_confusion)),
+            ],
+        )?);
+    }
+    for (who, c) in [
+        ("error_knn", &baselines.sequence_confusion),
+        ("error_linear", &baselines.linear_confusion),
+    ] {
+        errors.push_str(&prose.text(
+            "error_line",
+            &[("who", prose.text(who, &[])?), ("errors", errors_line(c))],
+        )?);
+    }
+    let baselines = crate::protocols::recognition_probes::report_baselines(&baselines);
     let folds = validation_folds(&persons, SELECTION_FOLDS);
     for ((((arch, cands), selection), chosen), e) in
         grids.iter().zip(&selections).zip(&chosen).zip(&finals)
@@ -441,6 +469,7 @@ pub(super) fn cross_subject(
         ("split", extra.to_string()),
         ("table", table),
         ("note", note),
+        ("errors", errors),
         ("readouts", readout_text),
     ])?;
     metrics.push(json!({"baselines": baseline_json}));

@@ -305,6 +305,44 @@ pub struct Baselines {
     pub alpha: f64,
     /// Its validation accuracy per alpha of [`ALPHAS`].
     pub scores: Vec<f64>,
+    /// Frame k-NN, per sequence: the confusion (which sequences it got wrong).
+    pub sequence_confusion: ConfusionMatrix,
+    /// The logistic regression's confusion.
+    pub linear_confusion: ConfusionMatrix,
+}
+
+/// The off-diagonal cells of `c`, most first (ties in class order): "truth -> predicted xN", joined by
+/// "; "; "none" when every sample is right (unassigned samples are counted as "-> none").
+pub fn errors_line(c: &ConfusionMatrix) -> String {
+    let mut cells: Vec<(u64, usize, String)> = Vec::new();
+    for (t, row) in c.counts.iter().enumerate() {
+        for (p, &n) in row.iter().enumerate() {
+            if p != t && n > 0 {
+                cells.push((
+                    n,
+                    t * (row.len() + 1) + p,
+                    format!("{} -> {} x{n}", c.classes[t], c.classes[p]),
+                ));
+            }
+        }
+        let u = c.unassigned.get(t).copied().unwrap_or(0);
+        if u > 0 {
+            cells.push((
+                u,
+                t * (row.len() + 1) + row.len(),
+                format!("{} -> none x{u}", c.classes[t]),
+            ));
+        }
+    }
+    if cells.is_empty() {
+        return "none".into();
+    }
+    cells.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
+    cells
+        .into_iter()
+        .map(|c| c.2)
+        .collect::<Vec<_>>()
+        .join("; ")
 }
 
 /// Runs the two baselines on one split.
@@ -343,6 +381,8 @@ pub fn compute_baselines(
         linear: lin.metrics(),
         alpha,
         scores,
+        sequence_confusion: seq,
+        linear_confusion: lin,
     })
 }
 
@@ -432,7 +472,17 @@ mod tests {
             linear: m,
             alpha: 0.1,
             scores: vec![0.5; 4],
+            sequence_confusion: c.clone(),
+            linear_confusion: c.clone(),
         };
+        assert_eq!(errors_line(&c), "b -> a x1");
+        let mut d = ConfusionMatrix::new(&classes);
+        assert_eq!(errors_line(&d), "none");
+        d.add(0, Some(1));
+        d.add(1, Some(0));
+        d.add(1, Some(0));
+        d.add(0, None);
+        assert_eq!(errors_line(&d), "b -> a x2; a -> b x1; a -> none x1");
         let (rows, note, _) = report_baselines(&b).unwrap();
         assert_eq!(
             rows[0][0],
