@@ -169,7 +169,16 @@ pub fn measure_probes(
         let mut hier_seq = [ConfusionMatrix::new(classes), ConfusionMatrix::new(classes)];
         let mut fill =
             |s: &LabelledSequence, is_train: bool, si: usize, reps: &mut Vec<Rep>| -> Result<()> {
-                let pred = model.predict_sequence(s.poses.view())?;
+                // A training sequence gives only its layers' BMUs: the chapter's readout (the BMU's
+                // own label) spares the k-nearest scan of every frame, and the BMUs are the same.
+                let pred = if is_train {
+                    model
+                        .predict_sequence_readouts(s.poses.view(), &[(1, 1)])?
+                        .pop()
+                        .expect("one readout")
+                } else {
+                    model.predict_sequence(s.poses.view())?
+                };
                 let n = s.poses.nrows();
                 if is_train {
                     for t in start..n {
