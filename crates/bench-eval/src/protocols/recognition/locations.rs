@@ -274,38 +274,46 @@ pub fn restricted_scores(
     readouts: &[(usize, usize)],
 ) -> Result<Vec<Vec<Restricted>>> {
     let w = (WINDOW_FRAMES / model.config().decision_interval.max(1)).max(1);
-    let mut out: Vec<Vec<Restricted>> = (0..readouts.len()).map(|_| Vec::new()).collect();
-    for task in tasks {
-        let allowed: Vec<u32> = task
-            .classes
-            .iter()
-            .map(|c| {
-                classes
-                    .iter()
-                    .position(|d| d == c)
-                    .map(|i| i as u32)
-                    .ok_or_else(|| {
-                        anyhow::anyhow!(
-                            "location {}: activity {c:?} is not a class of the model",
-                            task.name
-                        )
-                    })
-            })
-            .collect::<Result<_>>()?;
-        let local = |l: Option<u32>| {
-            l.and_then(|l| allowed.iter().position(|&a| a == l))
-                .map(|i| i as u32)
-        };
-        let empty = || ConfusionMatrix::new(&task.classes);
-        let mut scores: Vec<Restricted> = readouts
-            .iter()
-            .map(|_| Restricted {
-                frames: empty(),
-                window: empty(),
-                majority: empty(),
-                histograms: empty(),
-            })
-            .collect();
+    let allowed: Vec<Vec<u32>> = tasks
+        .iter()
+        .map(|task| {
+            task.classes
+                .iter()
+                .map(|c| {
+                    classes
+                        .iter()
+                        .position(|d| d == c)
+                        .map(|i| i as u32)
+                        .ok_or_else(|| {
+                            anyhow::anyhow!(
+                                "location {}: activity {c:?} is not a class of the model",
+                                task.name
+                            )
+                        })
+                })
+                .collect::<Result<_>>()
+        })
+        .collect::<Result<_>>()?;
+    // [location][readout]
+    let mut scores: Vec<Vec<Restricted>> = tasks
+        .iter()
+        .map(|task| {
+            let empty = || ConfusionMatrix::new(&task.classes);
+            readouts
+                .iter()
+                .map(|_| Restricted {
+                    frames: empty(),
+                    window: empty(),
+                    majority: empty(),
+                    histograms: empty(),
+                })
+                .collect()
+        })
+        .collect();
+    // Each recording once, with every location it belongs to (the layers run once a recording; its
+    // copies in the locations' tasks share its id and poses), in the order first met.
+    let mut recordings: Vec<(&LabelledSequence, Vec<(usize, u32)>)> = Vec::new();
+    for (l, task) in tasks.iter().enumerate() {
         let mut any = false;
         for s in task
             .sequences
@@ -313,19 +321,12 @@ pub fn restricted_scores(
             .filter(|s| left_out.contains(&s.subject))
         {
             any = true;
-            let mut p = model
-                .predict_sequence_restricted(s.poses.view(), readouts, &[&allowed])
-                .with_context(|| format!("location {}, recording {}", task.name, s.id))?;
-            for (sc, p) in scores.iter_mut().zip(p.pop().expect("one restriction")) {
-                let labels: Vec<Option<u32>> = p.decisions.iter().map(|d| local(d.label)).collect();
-                for &l in &labels {
-                    sc.frames.add(s.label, l);
-                }
-                for l in sliding_majority(&labels, w, task.classes.len()) {
-                    sc.window.add(s.label, l);
-                }
-                sc.majority.add(s.label, local(p.votes.majority));
-                sc.histograms.add(s.label, local(p.votes.histograms));
+            match recordings
+                .iter_mut()
+                .find(|(r, _)| r.id == s.id && r.subject == s.subject && r.poses == s.poses)
+            {
+                Some((_, at)) => at.push((l, s.label)),
+                None => recordings.push((s, vec![(l, s.label)])),
             }
         }
         if !any {
@@ -334,7 +335,34 @@ pub fn restricted_scores(
                 task.name
             );
         }
-        for (o, sc) in out.iter_mut().zip(scores) {
+    }
+    for (s, at) in &recordings {
+        let subsets: Vec<&[u32]> = at.iter().map(|&(l, _)| allowed[l].as_slice()).collect();
+        let predictions = model
+            .predict_sequence_restricted(s.poses.view(), readouts, &subsets)
+            .with_context(|| format!("recording {}", s.id))?;
+        for (&(l, truth), per_readout) in at.iter().zip(predictions) {
+            let local = |c: Option<u32>| {
+                c.and_then(|c| allowed[l].iter().position(|&a| a == c))
+                    .map(|i| i as u32)
+            };
+            for (sc, p) in scores[l].iter_mut().zip(per_readout) {
+                let labels: Vec<Option<u32>> = p.decisions.iter().map(|d| local(d.label)).collect();
+                for &c in &labels {
+                    sc.frames.add(truth, c);
+                }
+                for c in sliding_majority(&labels, w, tasks[l].classes.len()) {
+                    sc.window.add(truth, c);
+                }
+                sc.majority.add(truth, local(p.votes.majority));
+                sc.histograms.add(truth, local(p.votes.histograms));
+            }
+        }
+    }
+    // [readout][location]
+    let mut out: Vec<Vec<Restricted>> = (0..readouts.len()).map(|_| Vec::new()).collect();
+    for per_location in scores {
+        for (o, sc) in out.iter_mut().zip(per_location) {
             o.push(sc);
         }
     }
