@@ -188,16 +188,33 @@ impl Recognizer {
 
     /// Labels a whole sequence `(frames, pose_dim)`: a dict with `label` (the sequence's label),
     /// `frame_labels` (per frame; None during the warm-up), `confidence` (per frame) and `decisions`
-    /// (`(frame, label, confidence)` per decision).
+    /// (`(frame, label, confidence)` per decision). `among`, a list of class names, restricts every label
+    /// to those classes (`hierarchy::Hierarchy::predict_sequence_restricted`: the label given that it is
+    /// one of them, a room's activities, say); an unknown name is a ValueError naming it.
+    #[pyo3(signature = (poses, among=None))]
     fn predict_sequence<'py>(
         &self,
         py: Python<'py>,
         poses: PyReadonlyArray2<'py, f64>,
+        among: Option<Vec<String>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let view = rows(&poses, "poses")?;
         let model = &self.model;
+        let among = among.map(|names| class_ids(model, &names)).transpose()?;
         let p = py
-            .detach(|| model.predict_sequence(view))
+            .detach(|| match &among {
+                None => model.predict_sequence(view),
+                Some(ids) => {
+                    let c = model.config();
+                    model
+                        .predict_sequence_restricted(
+                            view,
+                            &[(c.readout_neighbours, c.frame_window)],
+                            &[ids],
+                        )
+                        .map(|mut r| r.remove(0).remove(0))
+                }
+            })
             .map_err(value_error)?;
         let out = PyDict::new(py);
         out.set_item("label", label_name(model, p.label))?;
@@ -380,6 +397,22 @@ impl RecognizerStream {
         self.push_slice(py, &pose.to_vec())
     }
 
+    /// Restricts the labels from the next frame on to the classes named in `among` (the streaming form
+    /// of `Recognizer.predict_sequence(..., among=...)`; the readout's window starts empty). An unknown
+    /// name is a ValueError naming it, and the stream stays as it was.
+    fn restrict(&mut self, among: Vec<String>) -> PyResult<()> {
+        let ids = class_ids(self.cell.borrow_owner(), &among)?;
+        self.cell
+            .with_dependent_mut(|_, stream| stream.restrict_to(&ids))
+            .map_err(value_error)
+    }
+
+    /// Lifts `restrict`: every class again (the readout's window starts empty).
+    fn unrestrict(&mut self) {
+        self.cell
+            .with_dependent_mut(|_, stream| stream.unrestricted());
+    }
+
     /// Starts a new sequence (clears the windows, contexts and votes).
     fn reset(&mut self) {
         self.cell.with_dependent_mut(|_, stream| stream.reset());
@@ -418,4 +451,30 @@ impl RecognizerStream {
         }
         Ok((labels, confidence.into_pyarray(py)))
     }
+}
+
+/// The ids of the class names `names` of `model`; an unknown name is a ValueError naming it and the
+/// model's classes, and an empty list one too.
+fn class_ids(model: &Hierarchy, names: &[String]) -> PyResult<Vec<u32>> {
+    if names.is_empty() {
+        return Err(pyo3::exceptions::PyValueError::new_err(
+            "among: an empty list of classes",
+        ));
+    }
+    names
+        .iter()
+        .map(|n| {
+            model
+                .class_names()
+                .iter()
+                .position(|c| c == n)
+                .map(|i| i as u32)
+                .ok_or_else(|| {
+                    pyo3::exceptions::PyValueError::new_err(format!(
+                        "among: {n:?} is not one of the model's classes {:?}",
+                        model.class_names()
+                    ))
+                })
+        })
+        .collect()
 }

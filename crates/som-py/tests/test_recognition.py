@@ -70,6 +70,29 @@ def test_stream_equals_batch(trained):
     assert [joints.push_joints(frame, "cad60")[0] for frame in raw] == batch["frame_labels"]
 
 
+def test_labels_restricted_to_some_classes_in_batch_and_stream(trained):
+    poses = synthetic(2, 1)[1]
+    pair = trained.class_names[:2]
+    batch = trained.predict_sequence(poses, among=pair)
+    assert batch["label"] in pair
+    assert all(label is None or label in pair for label in batch["frame_labels"])
+    assert all(label is None or label in pair for _, label, _ in batch["decisions"])
+    # The stream restricted the same way gives the same labels frame by frame.
+    stream = trained.stream()
+    stream.restrict(pair)
+    assert [stream.push(row)[0] for row in poses] == batch["frame_labels"]
+    stream.unrestrict()
+    stream.reset()
+    assert [stream.push(row)[0] for row in poses] == trained.predict_sequence(poses)["frame_labels"]
+    # Unknown names and empty lists are errors naming what is wrong.
+    with pytest.raises(ValueError, match='"jump" is not one of the model.s classes'):
+        trained.predict_sequence(poses, among=["jump"])
+    with pytest.raises(ValueError, match="empty"):
+        trained.predict_sequence(poses, among=[])
+    with pytest.raises(ValueError, match='"jump"'):
+        stream.restrict(["jump"])
+
+
 def test_training_is_deterministic_and_seeded(trained):
     sequences = synthetic(0, 0) + synthetic(1, 0)
     labels = ACTIONS * 2

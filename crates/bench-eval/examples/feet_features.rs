@@ -1,0 +1,165 @@
+//! Exploration (issue 10): does the frame carry more with the feet? The common 13-joint body drops them;
+//! every layout the loaders read has them (ankles or feet). Frame 5-NN (the baselines' k-NN, standardised)
+//! on training subjects only: CAD-60 leave one of persons 1-3 out (person 4 never used); UI-PRMD subjects
+//! 2, 3, 5, 6 train and 1, 4, 7 validate (8-10, the test subjects, never used). Per-frame F and sequence
+//! accuracy (majority) for the 39 hip-relative values and for them plus the two feet (ankle where the
+//! layout has one, else foot) relative to the hip centre, 45 values; raw and torso-scaled.
+//!
+//! `SOM_DATASETS=... cargo run --release -p bench-eval --example feet_features`
+
+use bench_eval::protocols::recognition_probes::frame_knn;
+use datasets::Sequence;
+use hierarchy::metrics::ConfusionMatrix;
+use hierarchy::select::LabelledSequence;
+use ndarray::Array2;
+
+/// The first of `names` the layout has.
+fn joint(layout: features::Layout, names: &[&str]) -> anyhow::Result<usize> {
+    names
+        .iter()
+        .find_map(|n| layout.joint_index(n))
+        .ok_or_else(|| anyhow::anyhow!("layout {} has none of {names:?}", layout.name()))
+}
+
+/// The 39 values, and the 45 with both feet (relative to the hip centre; a missing foot value keeps the
+/// frame before's, 0 at the start).
+fn encodings(s: &Sequence) -> anyhow::Result<(Array2<f64>, Array2<f64>)> {
+    let sk = s.skeleton()?;
+    let base = features::encode::recognition_joints(&sk)?;
+    let l = sk.layout();
+    let lf = joint(l, &["left_ankle", "ankle_left", "left_foot", "foot_left"])?;
+    let rf = joint(
+        l,
+        &["right_ankle", "ankle_right", "right_foot", "foot_right"],
+    )?;
+    let lh = joint(l, &["left_hip", "hip_left", "left_upper_leg"])?;
+    let rh = joint(l, &["right_hip", "hip_right", "right_upper_leg"])?;
+    let p = sk.positions();
+    let n = base.nrows();
+    let mut out = Array2::zeros((n, 45));
+    let mut last = [0.0; 6];
+    for t in 0..n {
+        out.row_mut(t)
+            .slice_mut(ndarray::s![..39])
+            .assign(&base.row(t));
+        for (k, f) in [lf, rf].iter().enumerate() {
+            for c in 0..3 {
+                let hip = 0.5 * (p[[t, lh, c]] + p[[t, rh, c]]);
+                let v = p[[t, *f, c]] - hip;
+                if v.is_finite() {
+                    last[3 * k + c] = v;
+                }
+                out[[t, 39 + 3 * k + c]] = last[3 * k + c];
+            }
+        }
+    }
+    Ok((base, out))
+}
+
+/// Every value of a frame divided by the neck's distance from the hip centre (what
+/// `hierarchy::scaling::torso_scale_frame` does to the 39 values), the feet too.
+fn torso(p: &Array2<f64>) -> Array2<f64> {
+    let mut out = p.clone();
+    for mut r in out.rows_mut() {
+        let torso = (r[3] * r[3] + r[4] * r[4] + r[5] * r[5]).sqrt();
+        if torso > 1e-9 {
+            r.iter_mut().for_each(|v| *v /= torso);
+        }
+    }
+    out
+}
+
+fn run(
+    name: &str,
+    classes: &[String],
+    seqs: &[(LabelledSequence, Array2<f64>)],
+    folds: &[Vec<u32>],
+) -> anyhow::Result<()> {
+    for (enc, use_feet, scale) in [
+        ("39 values", false, false),
+        ("39 + feet", true, false),
+        ("torso 39", false, true),
+        ("torso 39 + feet", true, true),
+    ] {
+        let mut frame = ConfusionMatrix::new(classes);
+        let mut seq = ConfusionMatrix::new(classes);
+        let prepared: Vec<LabelledSequence> = seqs
+            .iter()
+            .map(|(s, feet)| {
+                let p = if use_feet {
+                    feet.clone()
+                } else {
+                    s.poses.clone()
+                };
+                let p = if scale { torso(&p) } else { p };
+                LabelledSequence {
+                    poses: p,
+                    ..s.clone()
+                }
+            })
+            .collect();
+        for f in folds {
+            let tr: Vec<&LabelledSequence> = prepared
+                .iter()
+                .filter(|s| !f.contains(&s.subject))
+                .collect();
+            let te: Vec<&LabelledSequence> =
+                prepared.iter().filter(|s| f.contains(&s.subject)).collect();
+            let (fc, sc) = frame_knn(classes, &tr, &te, 1)?;
+            frame.merge(&fc);
+            seq.merge(&sc);
+        }
+        println!(
+            "{name}, {enc}: F per frame {:.1}, sequence accuracy {:.1}",
+            100.0 * frame.metrics().f_score,
+            100.0 * seq.metrics().accuracy
+        );
+    }
+    Ok(())
+}
+
+fn prepare(
+    sequences: &[Sequence],
+    keep: &dyn Fn(&str) -> bool,
+    subject_ok: &dyn Fn(u32) -> bool,
+) -> anyhow::Result<(Vec<String>, Vec<(LabelledSequence, Array2<f64>)>)> {
+    let mut classes: Vec<String> = sequences
+        .iter()
+        .filter_map(|s| s.label.clone())
+        .filter(|l| keep(l))
+        .collect();
+    classes.sort();
+    classes.dedup();
+    let mut out = Vec::new();
+    for s in sequences.iter().filter(|s| subject_ok(s.subject)) {
+        let Some(label) = s.label.as_ref().filter(|l| keep(l)) else {
+            continue;
+        };
+        let (base, feet) = encodings(s)?;
+        out.push((
+            LabelledSequence {
+                id: s.id.clone(),
+                subject: s.subject,
+                label: classes.iter().position(|c| c == label).unwrap() as u32,
+                poses: base,
+            },
+            feet,
+        ));
+    }
+    Ok((classes, out))
+}
+
+fn main() -> anyhow::Result<()> {
+    let root = datasets::dataset_root().ok_or_else(|| anyhow::anyhow!("SOM_DATASETS"))?;
+    let cad = datasets::cad60::load(&root.join("cad60"))?;
+    let (c, s) = prepare(
+        &cad.sequences,
+        &|l| l != "still" && !l.eq_ignore_ascii_case("unlabeled"),
+        &|p| p != 4,
+    )?;
+    run("CAD-60 persons 1-3", &c, &s, &[vec![1], vec![2], vec![3]])?;
+    let ui = datasets::ui_prmd::load(&root.join("ui-prmd"))?;
+    let (c, s) = prepare(&ui.sequences, &|_| true, &|p| p < 8)?;
+    run("UI-PRMD subjects 1-7", &c, &s, &[vec![1, 4, 7]])?;
+    Ok(())
+}
