@@ -206,7 +206,12 @@ pub fn evaluate_readouts(
         .collect();
     let w = (WINDOW_FRAMES / config.decision_interval.max(1)).max(1);
     for s in test {
-        let predictions = model.predict_sequence_readouts(s.poses.view(), readouts)?;
+        // A sequence too short to reach the top layer would get no label at all: it is read with
+        // copies of its first frame before it ([`padded_for_warm_up`]), so that its own frames are
+        // labelled; longer sequences are read as they are.
+        let padded = padded_for_warm_up(&model, s.poses.view());
+        let poses = padded.as_ref().map_or(s.poses.view(), |p| p.view());
+        let predictions = model.predict_sequence_readouts(poses, readouts)?;
         for (e, p) in out.iter_mut().zip(predictions) {
             let labels: Vec<Option<u32>> = p.decisions.iter().map(|d| d.label).collect();
             for &l in &labels {
@@ -222,6 +227,29 @@ pub fn evaluate_readouts(
         }
     }
     Ok(out)
+}
+
+/// For a sequence with no frame past the model's warm-up ([`Hierarchy::warm_up`], the frames the
+/// layers' windows and the motion lag need before the top layer has an input), the sequence with
+/// `warm_up` copies of its first frame before it, so that every frame of its own is labelled (the
+/// copies, standing still, are all inside the warm-up and give no label); None for a longer sequence
+/// (read as it is) or an empty one. Short clips occur in data sets cut into action segments
+/// (UTKinect's shortest are a few frames); without it they would count as unlabelled.
+pub fn padded_for_warm_up(
+    model: &Hierarchy,
+    poses: ndarray::ArrayView2<'_, f64>,
+) -> Option<Array2<f64>> {
+    let (n, d) = poses.dim();
+    let warm = model.warm_up();
+    if n == 0 || n > warm {
+        return None;
+    }
+    let mut out = Array2::zeros((warm + n, d));
+    for t in 0..warm {
+        out.row_mut(t).assign(&poses.row(0));
+    }
+    out.slice_mut(ndarray::s![warm.., ..]).assign(&poses);
+    Some(out)
 }
 
 /// The distinct subjects of `seqs`, in increasing order.

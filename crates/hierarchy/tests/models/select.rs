@@ -291,6 +291,55 @@ fn the_default_grid_runs_on_very_short_sequences() {
 }
 
 #[test]
+fn a_test_sequence_shorter_than_the_warm_up_is_still_labelled() {
+    use hierarchy::select;
+    let (names, labelled) = labelled(|s, _| s < 3);
+    let train: Vec<&LabelledSequence> = labelled.iter().filter(|s| s.subject != 2).collect();
+    let config = small(ArchitectureConfig::architecture_a());
+    let seqs: Vec<hierarchy::TrainingSequence> = train
+        .iter()
+        .map(|s| hierarchy::TrainingSequence::labelled(s.poses.view(), s.label))
+        .collect();
+    let (model, _) = hierarchy::Hierarchy::train(&config, &names, &seqs, &mut |_| {}).unwrap();
+    let warm = model.warm_up();
+    assert!(warm > 2, "warm-up {warm}");
+    // Clips of 1, 2 and warm-up frames: alone the model labels none of their frames.
+    let clips: Vec<LabelledSequence> = [1, 2, warm]
+        .iter()
+        .map(|&n| {
+            let s = labelled.iter().find(|s| s.subject == 2).unwrap();
+            LabelledSequence {
+                poses: s.poses.slice(ndarray::s![..n, ..]).to_owned(),
+                ..s.clone()
+            }
+        })
+        .collect();
+    for c in &clips {
+        assert_eq!(model.predict_sequence(c.poses.view()).unwrap().label, None);
+        let padded = select::padded_for_warm_up(&model, c.poses.view()).unwrap();
+        assert_eq!(padded.nrows(), warm + c.poses.nrows());
+        assert_eq!(padded.row(0), c.poses.row(0));
+        assert_eq!(padded.row(warm), c.poses.row(0));
+        let p = model.predict_sequence(padded.view()).unwrap();
+        // Every frame of the clip's own is labelled, none of the copies.
+        assert_eq!(
+            p.frames.iter().filter(|f| f.label.is_some()).count(),
+            c.poses.nrows()
+        );
+        assert!(p.frames[..warm].iter().all(|f| f.label.is_none()));
+    }
+    // A sequence past the warm-up is read as it is.
+    let long = labelled.iter().find(|s| s.subject == 2).unwrap();
+    assert!(select::padded_for_warm_up(&model, long.poses.view()).is_none());
+    // In an evaluation each clip counts with a label and its frames as decisions.
+    let test: Vec<&LabelledSequence> = clips.iter().collect();
+    let e = select::evaluate(&config, &names, &train, &test).unwrap();
+    assert_eq!(e.sequence_confusion.unassigned.iter().sum::<u64>(), 0);
+    let frames: u64 = e.confusion.counts.iter().flatten().sum();
+    assert_eq!(frames as usize, 1 + 2 + warm);
+}
+
+#[test]
 fn scaling_the_thresholds_by_one_leaves_the_architecture_as_it_is() {
     use hierarchy::config::variant::scale_thresholds;
     let mut a = ArchitectureConfig::architecture_a();
