@@ -118,11 +118,14 @@ fn run(
     Ok(())
 }
 
+/// The class names and, per sequence, its 39-value encoding and its 45 values with the feet.
+type Prepared = (Vec<String>, Vec<(LabelledSequence, Array2<f64>)>);
+
 fn prepare(
     sequences: &[Sequence],
     keep: &dyn Fn(&str) -> bool,
     subject_ok: &dyn Fn(u32) -> bool,
-) -> anyhow::Result<(Vec<String>, Vec<(LabelledSequence, Array2<f64>)>)> {
+) -> anyhow::Result<Prepared> {
     let mut classes: Vec<String> = sequences
         .iter()
         .filter_map(|s| s.label.clone())

@@ -208,14 +208,7 @@ fn upper(p: &Array2<f64>) -> Array2<f64> {
 }
 
 fn main() -> anyhow::Result<()> {
-    let ctx = Context {
-        datasets: datasets::dataset_root(),
-        out_dir: std::env::temp_dir(),
-        quick: false,
-        seed: 7,
-        verbose: false,
-        progress: Default::default(),
-    };
+    let ctx = Context::exploration();
     let data = cad60(&ctx, Encoding::Joints)?;
     anyhow::ensure!(data.real, "needs the real CAD-60 (SOM_DATASETS)");
     let transforms: Vec<(&str, Transform, bool)> = vec![

@@ -83,14 +83,7 @@ fn labels_of(
 }
 
 fn main() -> anyhow::Result<()> {
-    let ctx = Context {
-        datasets: datasets::dataset_root(),
-        out_dir: std::env::temp_dir(),
-        quick: false,
-        seed: 7,
-        verbose: false,
-        progress: Default::default(),
-    };
+    let ctx = Context::exploration();
     let data = cad60(&ctx, Encoding::Joints)?;
     let spec = std::env::var("SPEC").unwrap_or_else(|_| DEFAULT_GRID.last().unwrap().to_string());
     let w: usize = std::env::var("W")

@@ -27,14 +27,7 @@ fn show(name: &str, c: &ConfusionMatrix) {
 }
 
 fn main() -> anyhow::Result<()> {
-    let ctx = Context {
-        datasets: datasets::dataset_root(),
-        out_dir: std::env::temp_dir(),
-        quick: false,
-        seed: 7,
-        verbose: false,
-        progress: Default::default(),
-    };
+    let ctx = Context::exploration();
     let dir = ctx
         .dataset_dir(datasets::DatasetId::UiPrmd)
         .ok_or_else(|| anyhow::anyhow!("needs UI-PRMD (SOM_DATASETS)"))?;

@@ -21,14 +21,7 @@ fn argmax(v: &[f64]) -> usize {
 }
 
 fn main() -> anyhow::Result<()> {
-    let ctx = Context {
-        datasets: datasets::dataset_root(),
-        out_dir: std::env::temp_dir(),
-        quick: false,
-        seed: 7,
-        verbose: false,
-        progress: Default::default(),
-    };
+    let ctx = Context::exploration();
     let which = std::env::var("DATA").unwrap_or_else(|_| "ui-prmd".into());
     let (classes, seqs, val): (Vec<String>, Vec<LabelledSequence>, Vec<u32>) = if which == "cad60" {
         let d = cad60(&ctx, Encoding::Joints)?;

@@ -385,6 +385,20 @@ pub struct Validation {
 }
 
 impl Validation {
+    /// The sequence vote of the higher validation sequence accuracy, `own` on a tie (how a selection
+    /// chooses the vote of its chosen candidate and readout).
+    pub fn better_vote(&self, own: SequenceVote) -> SequenceVote {
+        let other = match own {
+            SequenceVote::Majority => SequenceVote::Histograms,
+            SequenceVote::Histograms => SequenceVote::Majority,
+        };
+        if self.sequence_accuracy_by(other) > self.sequence_accuracy_by(own) {
+            other
+        } else {
+            own
+        }
+    }
+
     /// Sequence accuracy by `vote`.
     pub fn sequence_accuracy_by(&self, vote: SequenceVote) -> f64 {
         match vote {
@@ -703,17 +717,7 @@ pub fn select_many(
             ran.push(evals.len());
         }
         let (candidate, r, _) = best.ok_or(DataError::NoCandidates)?;
-        let own = grid[candidate].config.sequence_vote;
-        let other = match own {
-            SequenceVote::Majority => SequenceVote::Histograms,
-            SequenceVote::Histograms => SequenceVote::Majority,
-        };
-        let v = scores[candidate][r];
-        let sequence_vote = if v.sequence_accuracy_by(other) > v.sequence_accuracy_by(own) {
-            other
-        } else {
-            own
-        };
+        let sequence_vote = scores[candidate][r].better_vote(grid[candidate].config.sequence_vote);
         selections.push(Selection {
             candidate,
             readout: grid[candidate].readouts[r],

@@ -39,6 +39,19 @@ pub struct Context {
 }
 
 impl Context {
+    /// The context of an exploration program (`crates/bench-eval/examples`): the data sets under
+    /// `SOM_DATASETS`, output to the temporary folder, the full (not quick) configuration, seed 7, quiet.
+    pub fn exploration() -> Self {
+        Context {
+            datasets: datasets::dataset_root(),
+            out_dir: std::env::temp_dir(),
+            quick: false,
+            seed: 7,
+            verbose: false,
+            progress: Default::default(),
+        }
+    }
+
     /// The command line that reproduces this run, for results files.
     pub fn command(&self, id: &str) -> String {
         let mut cmd = format!("bench-eval run {id} --seed {}", self.seed);

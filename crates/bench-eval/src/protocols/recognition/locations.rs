@@ -587,17 +587,7 @@ pub fn select_locations(
         ran.push(mine.len());
     }
     let (candidate, r, _) = best.expect("a candidate ran every fold");
-    let own = grid[candidate].config.sequence_vote;
-    let other = match own {
-        SequenceVote::Majority => SequenceVote::Histograms,
-        SequenceVote::Histograms => SequenceVote::Majority,
-    };
-    let v = scores[candidate][r];
-    let sequence_vote = if v.sequence_accuracy_by(other) > v.sequence_accuracy_by(own) {
-        other
-    } else {
-        own
-    };
+    let sequence_vote = scores[candidate][r].better_vote(grid[candidate].config.sequence_vote);
     Ok(Selection {
         candidate,
         readout: grid[candidate].readouts[r],
