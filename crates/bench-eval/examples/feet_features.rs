@@ -7,6 +7,7 @@
 //!
 //! `SOM_DATASETS=... cargo run --release -p bench-eval --example feet_features`
 
+use bench_eval::protocols::recognition::{prepare as prepare_joints, Encoding};
 use bench_eval::protocols::recognition_probes::frame_knn;
 use datasets::Sequence;
 use hierarchy::metrics::ConfusionMatrix;
@@ -126,28 +127,16 @@ fn prepare(
     keep: &dyn Fn(&str) -> bool,
     subject_ok: &dyn Fn(u32) -> bool,
 ) -> anyhow::Result<Prepared> {
-    let mut classes: Vec<String> = sequences
-        .iter()
-        .filter_map(|s| s.label.clone())
-        .filter(|l| keep(l))
-        .collect();
-    classes.sort();
-    classes.dedup();
+    // The classes, labels and 39 values are the protocols' own; the feet are added beside them.
+    let (classes, base) = prepare_joints(sequences, Encoding::Joints, keep)?;
     let mut out = Vec::new();
-    for s in sequences.iter().filter(|s| subject_ok(s.subject)) {
-        let Some(label) = s.label.as_ref().filter(|l| keep(l)) else {
-            continue;
-        };
-        let (base, feet) = encodings(s)?;
-        out.push((
-            LabelledSequence {
-                id: s.id.clone(),
-                subject: s.subject,
-                label: classes.iter().position(|c| c == label).unwrap() as u32,
-                poses: base,
-            },
-            feet,
-        ));
+    for b in base.into_iter().filter(|b| subject_ok(b.subject)) {
+        let s = sequences
+            .iter()
+            .find(|s| s.id == b.id)
+            .expect("prepare keeps the ids");
+        let (_, feet) = encodings(s)?;
+        out.push((b, feet));
     }
     Ok((classes, out))
 }

@@ -114,30 +114,35 @@ fn main() -> anyhow::Result<()> {
     let results: Vec<(Job, Vec<Scores>)> = jobs
         .par_iter()
         .map(|&(p, job)| {
-            let mut out = Vec::new();
-            match job {
+            // One location's recordings of person p through `model`, its labels among `allowed`.
+            let score = |model: &Hierarchy, l: usize, allowed: &[usize]| -> Scores {
+                let t = &tasks[l];
+                let mut fc = ConfusionMatrix::new(&t.classes);
+                let mut sc = ConfusionMatrix::new(&t.classes);
+                for s in t.sequences.iter().filter(|s| s.subject == p) {
+                    let (fl, sl) = labels_of(model, s, allowed, w).unwrap();
+                    for x in fl {
+                        fc.add(s.label, Some(x as u32));
+                    }
+                    sc.add(s.label, Some(sl as u32));
+                }
+                (l, fc, sc)
+            };
+            let out: Vec<Scores> = match job {
                 None => {
                     let tr: Vec<&LabelledSequence> =
                         chooser.iter().filter(|s| s.subject != p).collect();
                     let model = train(&spec, &data.classes, &tr).unwrap();
-                    for (l, t) in tasks.iter().enumerate() {
-                        let allowed: Vec<usize> = t
-                            .classes
-                            .iter()
-                            .map(|c| data.classes.iter().position(|d| d == c).unwrap())
-                            .collect();
-                        let mut fc = ConfusionMatrix::new(&t.classes);
-                        let mut sc = ConfusionMatrix::new(&t.classes);
-                        for s in t.sequences.iter().filter(|s| s.subject == p) {
-                            // The original sequence (13-class labels) is the same poses.
-                            let (fl, sl) = labels_of(&model, s, &allowed, w).unwrap();
-                            for x in fl {
-                                fc.add(s.label, Some(x as u32));
-                            }
-                            sc.add(s.label, Some(sl as u32));
-                        }
-                        out.push((l, fc, sc));
-                    }
+                    (0..tasks.len())
+                        .map(|l| {
+                            let allowed: Vec<usize> = tasks[l]
+                                .classes
+                                .iter()
+                                .map(|c| data.classes.iter().position(|d| d == c).unwrap())
+                                .collect();
+                            score(&model, l, &allowed)
+                        })
+                        .collect()
                 }
                 Some(l) => {
                     let t = &tasks[l];
@@ -145,18 +150,9 @@ fn main() -> anyhow::Result<()> {
                         t.sequences.iter().filter(|s| s.subject != p).collect();
                     let model = train(&spec, &t.classes, &tr).unwrap();
                     let allowed: Vec<usize> = (0..t.classes.len()).collect();
-                    let mut fc = ConfusionMatrix::new(&t.classes);
-                    let mut sc = ConfusionMatrix::new(&t.classes);
-                    for s in t.sequences.iter().filter(|s| s.subject == p) {
-                        let (fl, sl) = labels_of(&model, s, &allowed, w).unwrap();
-                        for x in fl {
-                            fc.add(s.label, Some(x as u32));
-                        }
-                        sc.add(s.label, Some(sl as u32));
-                    }
-                    out.push((l, fc, sc));
+                    vec![score(&model, l, &allowed)]
                 }
-            }
+            };
             eprintln!("done {p} {job:?}");
             ((p, job), out)
         })
