@@ -85,7 +85,7 @@ fn labels_of(
 fn main() -> anyhow::Result<()> {
     let ctx = Context::exploration();
     let data = cad60(&ctx, Encoding::Joints)?;
-    let spec = std::env::var("SPEC").unwrap_or_else(|_| DEFAULT_GRID.last().unwrap().to_string());
+    let spec = std::env::var("SPEC").unwrap_or_else(|_| DEFAULT_GRID[0].to_string());
     let w: usize = std::env::var("W")
         .ok()
         .and_then(|v| v.parse().ok())

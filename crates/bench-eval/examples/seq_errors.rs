@@ -37,7 +37,7 @@ fn main() -> anyhow::Result<()> {
     let test: Vec<&LabelledSequence> = seqs.iter().filter(|s| s.subject >= 8).collect();
     let (lin, _, _) = sequence_linear(&classes, &train, &test)?;
     show("logistic", &lin);
-    let spec = std::env::var("SPEC").unwrap_or_else(|_| DEFAULT_GRID.last().unwrap().to_string());
+    let spec = std::env::var("SPEC").unwrap_or_else(|_| DEFAULT_GRID[0].to_string());
     let mut cand = candidates(
         &hierarchy::ArchitectureConfig::architecture_a(),
         &[spec],

@@ -38,7 +38,7 @@ fn main() -> anyhow::Result<()> {
     };
     let train: Vec<&LabelledSequence> = seqs.iter().filter(|s| !val.contains(&s.subject)).collect();
     let test: Vec<&LabelledSequence> = seqs.iter().filter(|s| val.contains(&s.subject)).collect();
-    let spec = std::env::var("SPEC").unwrap_or_else(|_| DEFAULT_GRID.last().unwrap().to_string());
+    let spec = std::env::var("SPEC").unwrap_or_else(|_| DEFAULT_GRID[0].to_string());
     let cand = candidates(
         &hierarchy::ArchitectureConfig::architecture_a(),
         &[spec],

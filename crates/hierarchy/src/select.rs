@@ -73,6 +73,35 @@ pub struct Evaluation {
     pub nodes: Vec<(String, usize)>,
 }
 
+/// `readouts` evaluations of a model that labels nothing: every frame and every sequence of `test` counts
+/// as unlabelled (F 0, accuracy 0); no training, no nodes.
+pub fn unlabelled_evaluations(
+    classes: &[String],
+    test: &[&LabelledSequence],
+    readouts: usize,
+) -> Vec<Evaluation> {
+    let mut e = Evaluation {
+        confusion: ConfusionMatrix::new(classes),
+        window_confusion: ConfusionMatrix::new(classes),
+        sequence_confusion: ConfusionMatrix::new(classes),
+        sequence_confusion_majority: ConfusionMatrix::new(classes),
+        sequence_confusion_histograms: ConfusionMatrix::new(classes),
+        train_seconds: 0.0,
+        train_frames: 0,
+        nodes: Vec::new(),
+    };
+    for s in test {
+        for _ in 0..s.poses.nrows() {
+            e.confusion.add(s.label, None);
+            e.window_confusion.add(s.label, None);
+        }
+        e.sequence_confusion.add(s.label, None);
+        e.sequence_confusion_majority.add(s.label, None);
+        e.sequence_confusion_histograms.add(s.label, None);
+    }
+    vec![e; readouts]
+}
+
 /// At every decision, the majority of the last `w` decisions (ties to the lowest id; None entries do not
 /// vote): the streaming vote of the hierarchy ([`SlidingVote`]) over a whole list.
 pub fn sliding_majority(labels: &[Option<u32>], w: usize, classes: usize) -> Vec<Option<u32>> {
@@ -206,9 +235,9 @@ pub fn evaluate_readouts(
         .collect();
     let w = (WINDOW_FRAMES / config.decision_interval.max(1)).max(1);
     for s in test {
-        // A sequence too short to reach the top layer would get no label at all: it is read with
-        // copies of its first frame before it ([`padded_for_warm_up`]), so that its own frames are
-        // labelled; longer sequences are read as they are.
+        // Every sequence is read with copies of its first frame before it ([`padded_for_warm_up`]),
+        // so that each of its own frames is labelled, whatever the candidate's warm-up: candidates
+        // are scored on the same frames, and a clip shorter than the warm-up gets labels too.
         let padded = padded_for_warm_up(&model, s.poses.view());
         let poses = padded.as_ref().map_or(s.poses.view(), |p| p.view());
         let predictions = model.predict_sequence_readouts(poses, readouts)?;
@@ -229,19 +258,21 @@ pub fn evaluate_readouts(
     Ok(out)
 }
 
-/// For a sequence with no frame past the model's warm-up ([`Hierarchy::warm_up`], the frames the
-/// layers' windows and the motion lag need before the top layer has an input), the sequence with
-/// `warm_up` copies of its first frame before it, so that every frame of its own is labelled (the
-/// copies, standing still, are all inside the warm-up and give no label); None for a longer sequence
-/// (read as it is) or an empty one. Short clips occur in data sets cut into action segments
-/// (UTKinect's shortest are a few frames); without it they would count as unlabelled.
+/// The sequence with [`Hierarchy::warm_up`] copies of its first frame before it (the frames the layers'
+/// windows and the motion lag need before the top layer has an input), so that every frame of its own
+/// is labelled: the copies, standing still, are all inside the warm-up and give no label, and the
+/// sequence's first frames are read as if the person had held the first pose before it began. None for
+/// an empty sequence or a model without warm-up (read as it is). Without it a sequence's first
+/// `warm_up` frames would go unlabelled: how many depends on the architecture (a top layer with a long
+/// stride waits seconds), so candidates would be scored on different frames, and a clip shorter than
+/// the warm-up (UTKinect's shortest are a few frames) would get no label at all.
 pub fn padded_for_warm_up(
     model: &Hierarchy,
     poses: ndarray::ArrayView2<'_, f64>,
 ) -> Option<Array2<f64>> {
     let (n, d) = poses.dim();
     let warm = model.warm_up();
-    if n == 0 || n > warm {
+    if n == 0 || warm == 0 {
         return None;
     }
     let mut out = Array2::zeros((warm + n, d));
@@ -585,13 +616,31 @@ pub fn select_many(
             [one] => format!("person {one}"),
             many => format!("persons {many:?}"),
         };
-        let e = evaluate_candidate_readouts(
+        let e = match evaluate_candidate_readouts(
             candidate,
             classes,
             &inner_train,
             &inner_test,
             &candidate.readouts,
-        )?;
+        ) {
+            // A candidate whose windows the training sequences are too short to fill (a long top
+            // stride on short clips) cannot be trained here: it labels nothing, scores 0 and is not
+            // chosen, and the others go on (if every candidate fails, so does the final training).
+            Err(crate::HierarchyError::Data(reason @ DataError::TooFewInputs { .. })) => {
+                progress.say(format!(
+                    "  {}{} without {p}: cannot be trained ({reason}); it labels nothing",
+                    prefix(g),
+                    candidate.name,
+                ));
+                progress.advance();
+                return Ok(unlabelled_evaluations(
+                    classes,
+                    &inner_test,
+                    candidate.readouts.len(),
+                ));
+            }
+            other => other?,
+        };
         progress.say(format!(
             "  {}{} without {p}: F {:.3} (readout {:?}), best readout F {:.3}",
             prefix(g),
@@ -802,12 +851,19 @@ pub fn longest_first<J: Sync, T: Send>(
 /// gain), and appended both hands relative to the head to every frame (`hands`: with `speed` another
 /// 2.4 points of F and 4 of sequence accuracy; hands near the face tell drinking, a phone at the ear and
 /// brushing teeth apart). The default grid is a ladder, each rung one idea more: the choice of rounds
-/// 6-7 (every protocol chose it), `+speed`, `+speed+hands`; the protocol chooses among them itself. The
-/// round-5 candidate (stopped after the first fold in every protocol) and `mw=0.5` (never chosen) left it.
+/// 6-7, `+speed`, `+speed+hands`; the protocol chose among them itself. The round-5 candidate (stopped
+/// after the first fold in every protocol) and `mw=0.5` (never chosen) left it. Round 9 (session 17):
+/// every protocol had chosen `+speed+hands`, so the two rungs below it left the grid for two variants of
+/// it whose top layer looks further back at the same cost (`ststrideX`: the STS window's 3 vectors X
+/// frames apart; with layer 2's windows of 3 the top then sees 23 or 123 input frames, about 0.75 or
+/// 4 s at 30 Hz, instead of 5): an activity that a single pose leaves ambiguous (a hand held still at
+/// the face for a phone call, raised and lowered again for drinking) is told apart by what the body did
+/// seconds before. On CAD-60's training persons the 123-frame span gained 3.7 points of F per frame
+/// (`docs/notes/long-context.md`); a data set of short clips keeps the short span by its own validation.
 pub const DEFAULT_GRID: &[&str] = &[
-    "torso+online+mirror+cap2+d0.8+robust+lag5+hist",
-    "torso+online+mirror+cap2+d0.8+robust+lag5+hist+speed",
     "torso+online+mirror+cap2+d0.8+robust+lag5+hist+speed+hands",
+    "torso+online+mirror+cap2+d0.8+robust+lag5+hist+speed+hands+ststride10",
+    "torso+online+mirror+cap2+d0.8+robust+lag5+hist+speed+hands+ststride60",
 ];
 
 /// The candidates of a grid for architecture A (or B): the preset `base` (layer 1 trained on every 4th

@@ -184,6 +184,8 @@ mod tests {
                 "torso+online+mirror+cap2+d0.8",
                 "torso+online+mirror+cap2+d0.8+robust+lag5+hist",
                 "torso+online+mirror+cap2+d0.8+robust+lag5+hist+mw=0.5",
+                "torso+online+mirror+cap2+d0.8+robust+lag5+hist+speed+hands+ststride60",
+                "sts5+ststride30",
                 "gng",
                 "sts1+zscore+ep12=3+epsts=2+sub2/1+lr0.2+nlr0.01+h0.2",
             ] {

@@ -56,14 +56,14 @@ pub fn with_subsample(
 /// Applies a candidate spec to `base`: `+`-separated tokens, applied in order.
 /// - `preset`: no change; `dX`: every GWR distance threshold (-ln a_T) times X;
 /// - `at:LAYER=A`: that layer's a_T; `ep12=E`: epochs of layers 1-2; `epsts=E`: epochs of the top layer;
-/// - `sts1`/`sts3`: the top layer's window q; `zscore`/`minmax`: normalisation; `online`/`frozen`:
+/// - `stsQ` (`sts1`, `sts3`, ...): the top layer's window q; `zscore`/`minmax`: normalisation; `online`/`frozen`:
 ///   labelling; `hist`: sequences labelled by summed label histograms; `robust`: 1st-99th percentile
 ///   min-max; `lagX`: motion over X frames; `mw=X`: the top
 ///   layer's weight on its motion inputs; `lrX`/`nlrX`: GWR BMU / neighbour learning rate; `hX`: GWR firing threshold h_T;
 ///   `hands`: both hands relative to the head appended to every frame
 ///   ([`ArchitectureConfig::head_relative_hands`]); `speed`: the motion stream carries one speed per joint ([`crate::MotionEncoding::Speed`]);
 ///   `strideX`: every layer with a window of more than one vector takes every X-th frame into it
-///   ([`crate::LayerConfig::stride`]); `capX`: node caps times X; `gng`: GNG layers (one insertion every 100 inputs); `subA/B`: layer-1 /
+///   ([`crate::LayerConfig::stride`]); `ststrideX`: the top layer's stride only; `capX`: node caps times X; `gng`: GNG layers (one insertion every 100 inputs); `subA/B`: layer-1 /
 ///   higher-layer subsampling; `mirror`: no change to the architecture, the protocol adds mirrored
 ///   training copies (bench-eval's recognition protocols); `torso`: every frame divided by its torso length, by the
 ///   hierarchy itself ([`ArchitectureConfig::torso_scaling`]).
@@ -106,7 +106,26 @@ pub fn variant(base: &ArchitectureConfig, spec: &str) -> Result<ArchitectureConf
                     .map(|i| if i.contains("motion") { w } else { 1.0 })
                     .collect();
             }
-            "sts1" | "sts3" => c.layers[top].window = if t == "sts1" { 1 } else { 3 },
+            _ if t.starts_with("ststride") => {
+                // The top layer's stride only: its window reaches further back at the same cost. A top
+                // layer without a window (architecture B's) is left as it is, so that the candidate is
+                // the one without the token (and the memo serves its training).
+                let s = num(t, "ststride")?;
+                if s < 1.0 || s.fract() != 0.0 {
+                    return Err(ConfigError::VariantToken(t.to_string()));
+                }
+                if c.layers[top].window > 1 {
+                    c.layers[top].stride = s as usize;
+                }
+            }
+            _ if t.starts_with("sts") => {
+                // The top layer's window, in vectors of its inputs (`sts1`: no temporal context).
+                let q = num(t, "sts")?;
+                if q < 1.0 || q.fract() != 0.0 {
+                    return Err(ConfigError::VariantToken(t.to_string()));
+                }
+                c.layers[top].window = q as usize;
+            }
             _ if t.starts_with("stride") => {
                 // Every windowed layer's stride (a dilation of its window).
                 let s = num(t, "stride")?;
@@ -221,6 +240,25 @@ mod tests {
             other => panic!("not GWR: {other:?}"),
         }
         assert!(variant(&base, "nonsense").is_err());
+        // The top layer's window and stride, and only the top layer's.
+        let v = variant(&base, "sts5+ststride60").unwrap();
+        let top = v.layers.last().unwrap();
+        assert_eq!((top.window, top.stride, top.span()), (5, 60, 241));
+        for (a, b) in v.layers.iter().zip(&base.layers).take(v.layers.len() - 1) {
+            assert_eq!((a.window, a.stride), (b.window, b.stride), "{}", a.name);
+        }
+        assert_eq!(
+            variant(&base, "stride2+ststride9")
+                .unwrap()
+                .layers
+                .last()
+                .unwrap()
+                .stride,
+            9
+        );
+        let b = ArchitectureConfig::architecture_b();
+        assert_eq!(b.layer("integration").unwrap().window, 1);
+        assert_eq!(variant(&b, "ststride60").unwrap(), b);
     }
 
     #[test]
@@ -232,6 +270,10 @@ mod tests {
         assert_eq!(message("at:pose1"), "bad token at:pose1");
         assert_eq!(message("at:nowhere=0.5"), "no layer nowhere");
         assert_eq!(message("sub4/x"), "invalid digit found in string");
+        assert_eq!(message("ststride0"), "bad token ststride0");
+        assert_eq!(message("ststride2.5"), "bad token ststride2.5");
+        assert_eq!(message("sts0"), "bad token sts0");
+        assert_eq!(message("stsx"), "bad number in variant token stsx");
         assert!(message("at:pose1=2").starts_with("variant at:pose1=2: layer 'pose1': "));
     }
 }

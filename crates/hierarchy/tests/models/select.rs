@@ -253,9 +253,10 @@ fn grouped_folds_leave_several_subjects_out_at_once() {
     }
 }
 
-/// Every candidate of the default grid, on both architectures, copes with sequences barely longer than
-/// its windows (MSR Action3D has recordings of about a dozen frames): it trains, and every test sequence
-/// is counted once per sequence.
+/// The default grid, on both architectures, copes with sequences barely longer than the short windows
+/// (MSR Action3D has recordings of about a dozen frames): a candidate trains, and every test sequence is
+/// counted once, or (a top layer looking 123 frames back) it cannot be trained on them, says so, and the
+/// selection scores it 0 and chooses among the others.
 #[test]
 fn the_default_grid_runs_on_very_short_sequences() {
     use hierarchy::select;
@@ -271,27 +272,63 @@ fn the_default_grid_runs_on_very_short_sequences() {
         small(ArchitectureConfig::architecture_a()),
         small(ArchitectureConfig::architecture_b()),
     ] {
-        for candidate in select::candidates(&base, &specs, true, 7).unwrap() {
-            let e = select::evaluate_candidate_readouts(
-                &candidate,
+        let grid = select::candidates(&base, &specs, true, 7).unwrap();
+        let mut trainable = Vec::new();
+        for candidate in &grid {
+            match select::evaluate_candidate_readouts(
+                candidate,
                 &names,
                 &train,
                 &test,
                 &candidate.readouts,
-            )
-            .unwrap_or_else(|e| panic!("{}: {e}", candidate.name));
-            for r in &e {
-                let c = &r.sequence_confusion;
-                let counted: u64 =
-                    c.counts.iter().flatten().sum::<u64>() + c.unassigned.iter().sum::<u64>();
-                assert_eq!(counted as usize, test.len(), "{}", candidate.name);
+            ) {
+                Ok(e) => {
+                    trainable.push(candidate.name.clone());
+                    for r in &e {
+                        let c = &r.sequence_confusion;
+                        let counted: u64 = c.counts.iter().flatten().sum::<u64>()
+                            + c.unassigned.iter().sum::<u64>();
+                        assert_eq!(counted as usize, test.len(), "{}", candidate.name);
+                    }
+                }
+                Err(e) => {
+                    assert!(
+                        candidate.config.layers.iter().any(|l| l.span() > 12),
+                        "{}: {e}",
+                        candidate.name
+                    );
+                    assert!(e.to_string().contains("too short for the windows"), "{e}");
+                }
             }
+        }
+        assert!(!trainable.is_empty(), "{}", base.name);
+        // Architecture A's 123-frame top cannot be trained on 12 frames (B's top has no window).
+        let long = grid
+            .iter()
+            .any(|c| c.config.layers.iter().any(|l| l.span() > 100));
+        assert_eq!(trainable.len() < grid.len(), long, "{}", base.name);
+        let refs: Vec<&LabelledSequence> = labelled.iter().collect();
+        let chosen = select::select(&(), &grid, &names, &refs).unwrap();
+        assert!(
+            trainable.contains(&grid[chosen.candidate].name),
+            "{}: chose {}",
+            base.name,
+            grid[chosen.candidate].name
+        );
+        if trainable.len() < grid.len() {
+            let lost = grid
+                .iter()
+                .position(|c| !trainable.contains(&c.name))
+                .unwrap();
+            assert!(chosen.scores[lost]
+                .iter()
+                .all(|v| v.f_frame == 0.0 && v.sequence_accuracy == 0.0));
         }
     }
 }
 
 #[test]
-fn a_test_sequence_shorter_than_the_warm_up_is_still_labelled() {
+fn every_frame_of_a_test_sequence_is_labelled_whatever_the_warm_up() {
     use hierarchy::select;
     let (names, labelled) = labelled(|s, _| s < 3);
     let train: Vec<&LabelledSequence> = labelled.iter().filter(|s| s.subject != 2).collect();
@@ -328,9 +365,23 @@ fn a_test_sequence_shorter_than_the_warm_up_is_still_labelled() {
         );
         assert!(p.frames[..warm].iter().all(|f| f.label.is_none()));
     }
-    // A sequence past the warm-up is read as it is.
+    // A sequence past the warm-up is padded too: every frame of its own is labelled.
     let long = labelled.iter().find(|s| s.subject == 2).unwrap();
-    assert!(select::padded_for_warm_up(&model, long.poses.view()).is_none());
+    assert!(long.poses.nrows() > warm);
+    let padded = select::padded_for_warm_up(&model, long.poses.view()).unwrap();
+    let p = model.predict_sequence(padded.view()).unwrap();
+    assert_eq!(
+        p.frames.iter().filter(|f| f.label.is_some()).count(),
+        long.poses.nrows()
+    );
+    let unpadded = model.predict_sequence(long.poses.view()).unwrap();
+    assert_eq!(
+        unpadded.frames.iter().filter(|f| f.label.is_some()).count(),
+        long.poses.nrows() - warm
+    );
+    assert!(
+        select::padded_for_warm_up(&model, long.poses.view().slice(ndarray::s![..0, ..])).is_none()
+    );
     // In an evaluation each clip counts with a label and its frames as decisions.
     let test: Vec<&LabelledSequence> = clips.iter().collect();
     let e = select::evaluate(&config, &names, &train, &test).unwrap();

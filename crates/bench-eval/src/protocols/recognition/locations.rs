@@ -338,8 +338,11 @@ pub fn restricted_scores(
     }
     for (s, at) in &recordings {
         let subsets: Vec<&[u32]> = at.iter().map(|&(l, _)| allowed[l].as_slice()).collect();
+        // Every frame labelled, as in `hierarchy::select::evaluate_readouts`.
+        let padded = hierarchy::select::padded_for_warm_up(model, s.poses.view());
+        let poses = padded.as_ref().map_or(s.poses.view(), |p| p.view());
         let predictions = model
-            .predict_sequence_restricted(s.poses.view(), readouts, &subsets)
+            .predict_sequence_restricted(poses, readouts, &subsets)
             .with_context(|| format!("recording {}", s.id))?;
         for (&(l, truth), per_readout) in at.iter().zip(predictions) {
             let local = |c: Option<u32>| {
