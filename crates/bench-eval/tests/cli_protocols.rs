@@ -196,3 +196,71 @@ fn index_rebuilds_a_folders_readme_from_its_summaries() {
         "{err}"
     );
 }
+
+/// MSR Action3D, when its folder is present, runs end to end on short clips (15 frames a second, about
+/// 3 s a clip, as the real recordings): the loader, the action sets, the split and the results files; a
+/// set none of whose actions the copy holds (here AS2) is skipped and says so, the others run. The
+/// clips are synthetic (`features::synth`), written in a temporary folder in MSR's file format.
+#[test]
+fn msr_action3d_runs_on_short_clips_and_skips_an_absent_action_set() {
+    use features::synth::{generate, Action, SynthConfig};
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path().join("datasets");
+    let msr = root.join("msr-action3d");
+    std::fs::create_dir_all(&msr).unwrap();
+    // The 8 synthetic actions stand for AS1's 8; AS3 shares 3 of them, AS2 none.
+    let ids = [2, 3, 5, 6, 10, 13, 18, 20];
+    let config = SynthConfig {
+        subjects: 4,
+        repetitions: 2,
+        actions: Action::ALL.to_vec(),
+        include_mistakes: false,
+        layout: features::Layout::MsrAction3d,
+        frame_rate: 15.0,
+        seed: 3,
+        noise_std: 0.01,
+        dropout: 0.0,
+    };
+    for s in generate(&config).unwrap() {
+        let a = Action::ALL
+            .iter()
+            .position(|x| x.name() == s.action)
+            .unwrap();
+        let p = s.skeleton.positions();
+        let mut text = String::new();
+        for t in 0..p.shape()[0] {
+            for j in 0..p.shape()[1] {
+                let (x, y, z) = (p[[t, j, 0]], p[[t, j, 1]], p[[t, j, 2]]);
+                text.push_str(&format!("{x:.5} {y:.5} {z:.5} 1\n"));
+            }
+        }
+        let name = format!(
+            "a{:02}_s{:02}_e{:02}_skeleton3D.txt",
+            ids[a],
+            s.subject + 1,
+            s.repetition + 1
+        );
+        std::fs::write(msr.join(name), text).unwrap();
+    }
+    let out = dir.path().join("results");
+    let console = run_ok(
+        bench_eval()
+            .args(["run", "msr-action3d", "--quick", "--out"])
+            .arg(&out)
+            .env("SOM_DATASETS", &root),
+    );
+    assert!(out.join("msr-action3d-as1.md").exists(), "{console}");
+    assert!(out.join("msr-action3d-as3.md").exists(), "{console}");
+    assert!(!out.join("msr-action3d-as2.md").exists(), "{console}");
+    let index = std::fs::read_to_string(out.join("README.md")).unwrap();
+    let as2 = index
+        .lines()
+        .find(|l| l.contains("AS2"))
+        .unwrap_or_else(|| panic!("{index}"));
+    assert!(
+        as2.contains("skipped") && as2.contains("none of the actions [1, 4, 7, 8, 9, 11, 12, 14]"),
+        "{as2}"
+    );
+    let as1 = index.lines().find(|l| l.contains("AS1")).unwrap();
+    assert!(!as1.contains("skipped"), "{as1}");
+}

@@ -297,6 +297,18 @@ pub(super) fn cross_subject(
         .copied()
         .filter(|s| test_subjects(s.subject))
         .collect();
+    // A split the selection cannot run on is a clear error, not a confusing one from deep inside it.
+    let train_classes: std::collections::BTreeSet<u32> = train.iter().map(|s| s.label).collect();
+    if train_classes.len() < 2 || test.is_empty() || subjects(&train).len() < 2 {
+        anyhow::bail!(
+            "{id}: the split has {} training sequences of {} subjects and {} classes, and {} test \
+             sequences; it needs at least 2 training subjects, 2 classes and 1 test sequence",
+            train.len(),
+            subjects(&train).len(),
+            train_classes.len(),
+            test.len()
+        );
+    }
     let mut rows = Vec::new();
     let mut metrics = Vec::new();
     let mut table = Vec::new();
@@ -604,6 +616,20 @@ pub fn run_msr(ctx: &Context) -> Result<Outcome> {
             .filter(|s| keep_ids.contains(&s.id))
             .cloned()
             .collect();
+        if subset.is_empty() {
+            // A copy without the set's actions (a partial download): the set is skipped and says so,
+            // the others run.
+            let reason = prose.text("msr_set_absent", &[("actions", format!("{actions:?}"))])?;
+            ctx.say(format!("{id}: {name} skipped: {reason}"));
+            rows.push(shared_summary_row(
+                &prose,
+                id,
+                "set-absent",
+                &[("set", name.to_string()), ("reason", reason.clone())],
+            )?);
+            metrics.push(json!({"set": name, "skipped": reason}));
+            continue;
+        }
         let (classes, sequences) = prepare(&subset, Encoding::Joints, &|_| true)?;
         let data = Data {
             classes,
@@ -670,6 +696,42 @@ pub fn run_utkinect(ctx: &Context) -> Result<Outcome> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_split_without_two_classes_or_a_test_sequence_is_a_clear_error() {
+        let ctx = Context {
+            quick: true,
+            ..Context::exploration()
+        };
+        let seq = |subject: u32, label: u32| LabelledSequence {
+            id: format!("s{subject}-{label}"),
+            subject,
+            label,
+            poses: ndarray::Array2::zeros((20, 39)),
+        };
+        let data = |sequences: Vec<LabelledSequence>| Data {
+            classes: vec!["a".into(), "b".into()],
+            sequences,
+            source: "test".into(),
+            real: false,
+            notes: vec![],
+        };
+        // One class on the training side.
+        let one_class = data(vec![seq(1, 0), seq(3, 0), seq(2, 0), seq(2, 1)]);
+        let e = cross_subject(&ctx, "x", "x", one_class, &|s| s % 2 == 0, "")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("1 classes") && e.contains("at least 2 training subjects, 2 classes"),
+            "{e}"
+        );
+        // No test sequence.
+        let no_test = data(vec![seq(1, 0), seq(3, 1)]);
+        let e = cross_subject(&ctx, "x", "x", no_test, &|s| s % 2 == 0, "")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("and 0 test sequences"), "{e}");
+    }
 
     #[test]
     fn gng_at_counts_caps_each_layer_at_its_gwr_count_and_reaches_it_in_half_the_inputs() {
