@@ -191,17 +191,30 @@ impl Recognizer {
     /// (`(frame, label, confidence)` per decision). `among`, a list of class names, restricts every label
     /// to those classes (`hierarchy::Hierarchy::predict_sequence_restricted`: the label given that it is
     /// one of them, a room's activities, say); an unknown name is a ValueError naming it.
-    #[pyo3(signature = (poses, among=None))]
+    /// `from_first_pose=True` reads the sequence as if its first pose had been held for the warm-up before
+    /// it began (`hierarchy::select::padded_for_warm_up`, how the recognition protocols and `fit` score
+    /// every frame): every frame is labelled, the first ones from that held context; frame and decision
+    /// indices stay the sequence's own.
+    #[pyo3(signature = (poses, among=None, from_first_pose=false))]
     fn predict_sequence<'py>(
         &self,
         py: Python<'py>,
         poses: PyReadonlyArray2<'py, f64>,
         among: Option<Vec<String>>,
+        from_first_pose: bool,
     ) -> PyResult<Bound<'py, PyDict>> {
         let view = rows(&poses, "poses")?;
         let model = &self.model;
         let among = among.map(|names| class_ids(model, &names)).transpose()?;
-        let p = py
+        let padded = if from_first_pose {
+            hierarchy::select::padded_for_warm_up(model, view)
+        } else {
+            None
+        };
+        // The frames of the held pose before the sequence, dropped from the output below.
+        let held = if padded.is_some() { model.warm_up() } else { 0 };
+        let view = padded.as_ref().map_or(view, |p| p.view());
+        let mut p = py
             .detach(|| match &among {
                 None => model.predict_sequence(view),
                 Some(ids) => {
@@ -216,6 +229,10 @@ impl Recognizer {
                 }
             })
             .map_err(value_error)?;
+        // The held copies are all inside the warm-up: they carry no label and no decision.
+        p.frames.drain(..held);
+        p.frames.iter_mut().for_each(|f| f.frame -= held);
+        p.decisions.iter_mut().for_each(|d| d.frame -= held);
         let out = PyDict::new(py);
         out.set_item("label", label_name(model, p.label))?;
         let labels: Vec<Option<String>> = p

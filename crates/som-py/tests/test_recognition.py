@@ -161,3 +161,26 @@ def test_ctrl_c_interrupts_a_long_training(ctrl_c):
     with pytest.raises(KeyboardInterrupt):
         som_actions.train_recognizer([stream], ["walk"], overrides=big, random_state=1)
     assert time.perf_counter() - start < 30
+
+
+def test_from_first_pose_labels_every_frame(trained):
+    import tomllib
+
+    poses = synthetic(2, 1)[0]
+    plain = trained.predict_sequence(poses)
+    held = trained.predict_sequence(poses, from_first_pose=True)
+    assert trained.warm_up > 0
+    assert len(held["frame_labels"]) == len(poses)
+    assert held["confidence"].shape == (len(poses),)
+    assert all(label is not None for label in held["frame_labels"])
+    assert held["decisions"][0][0] < trained.warm_up
+    assert all(0 <= frame < len(poses) for frame, _, _ in held["decisions"])
+    # Past the warm-up and the readout's window every frame's context is the sequence's own.
+    window = tomllib.loads(trained.config_toml()).get("frame_window", 1)
+    settled = trained.warm_up + window
+    assert settled < len(poses)
+    assert held["frame_labels"][settled:] == plain["frame_labels"][settled:]
+    # Restricted labels take the held pose too.
+    pair = trained.class_names[:2]
+    among = trained.predict_sequence(poses, among=pair, from_first_pose=True)
+    assert all(label in pair for label in among["frame_labels"])
