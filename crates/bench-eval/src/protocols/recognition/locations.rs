@@ -372,6 +372,41 @@ pub fn restricted_scores(
     Ok(out)
 }
 
+/// [`restricted_scores`] of a model that labels nothing: every frame and every recording of the persons
+/// `left_out` counts as unlabelled in each of its locations. Result `[readout][location]`.
+pub fn unlabelled_restricted(
+    tasks: &[LocationTask],
+    left_out: &[u32],
+    readouts: usize,
+) -> Vec<Vec<Restricted>> {
+    let per_location: Vec<Restricted> = tasks
+        .iter()
+        .map(|task| {
+            let empty = || ConfusionMatrix::new(&task.classes);
+            let mut r = Restricted {
+                frames: empty(),
+                window: empty(),
+                majority: empty(),
+                histograms: empty(),
+            };
+            for s in task
+                .sequences
+                .iter()
+                .filter(|s| left_out.contains(&s.subject))
+            {
+                for _ in 0..s.poses.nrows() {
+                    r.frames.add(s.label, None);
+                    r.window.add(s.label, None);
+                }
+                r.majority.add(s.label, None);
+                r.histograms.add(s.label, None);
+            }
+            r
+        })
+        .collect();
+    vec![per_location; readouts]
+}
+
 /// The sequences of `data` without the persons `left_out`.
 fn without<'a>(data: &'a Data, left_out: &[u32]) -> Vec<&'a LabelledSequence> {
     data.sequences
@@ -516,7 +551,25 @@ pub fn select_locations(
     let work = |&(c, f): &(usize, usize)| -> Result<Vec<Vec<Restricted>>> {
         let candidate = &grid[c];
         let left: Vec<u32> = folds[f].iter().chain(outside).copied().collect();
-        let (model, _, _) = train_candidate(candidate, &data.classes, &without(data, &left))?;
+        let model = match train_candidate(candidate, &data.classes, &without(data, &left)) {
+            // As in `hierarchy::select::select_many`: a candidate whose windows the recordings cannot
+            // fill labels nothing, scores 0 and is not chosen.
+            Err(hierarchy::HierarchyError::Data(
+                reason @ hierarchy::DataError::TooFewInputs { .. },
+            )) => {
+                ctx.say(format!(
+                    "  {} without persons {:?}: cannot be trained ({reason}); it labels nothing",
+                    candidate.name, folds[f]
+                ));
+                ctx.advance();
+                return Ok(unlabelled_restricted(
+                    tasks,
+                    &folds[f],
+                    candidate.readouts.len(),
+                ));
+            }
+            other => other?.0,
+        };
         let r = restricted_scores(&model, &data.classes, tasks, &folds[f], &candidate.readouts)?;
         let best = r
             .iter()
@@ -1042,5 +1095,36 @@ mod tests {
             assert!((0.0..=1.0).contains(&v.f_frame), "{v:?}");
         }
         assert!(grid[sel.candidate].readouts.contains(&sel.readout));
+        // A candidate whose top looks further back than the recordings are long cannot be trained:
+        // it labels nothing, scores 0, and the selection chooses among the others.
+        let mut long = Candidate {
+            name: "long".into(),
+            ..candidate.clone()
+        };
+        let top = long
+            .config
+            .layers
+            .iter_mut()
+            .find(|l| l.window > 1 && l.inputs.len() > 1)
+            .expect("a windowed top");
+        top.stride = 200;
+        let grid = [long, candidate.clone()];
+        let sel = select_locations(&ctx, &grid, &data, &tasks, &[1, 2], &[3]).unwrap();
+        assert_eq!(sel.candidate, 1);
+        assert!(sel.scores[0]
+            .iter()
+            .all(|v| v.f_frame == 0.0 && v.sequence_accuracy == 0.0));
+        let none = unlabelled_restricted(&tasks, &[3], 2);
+        assert_eq!((none.len(), none[0].len()), (2, tasks.len()));
+        let frames: usize = tasks[0]
+            .sequences
+            .iter()
+            .filter(|s| s.subject == 3)
+            .map(|s| s.poses.nrows())
+            .sum();
+        assert_eq!(
+            none[1][0].frames.unassigned.iter().sum::<u64>() as usize,
+            frames
+        );
     }
 }
