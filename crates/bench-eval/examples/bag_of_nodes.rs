@@ -6,11 +6,10 @@
 //!
 //! `SOM_DATASETS=... DATA=ui-prmd|cad60 cargo run --release -p bench-eval --example bag_of_nodes`
 
-use bench_eval::protocols::recognition::{cad60, prepare, Encoding};
-use bench_eval::protocols::Context;
-use hierarchy::select::{candidate_sets, candidates, LabelledSequence, DEFAULT_GRID};
-use hierarchy::TrainingSequence;
+use hierarchy::select::LabelledSequence;
 use som_core::network::GrowingNetwork;
+
+mod shared;
 
 /// Per layer, `segments` normalised BMU histograms, concatenated.
 fn bags(p: &hierarchy::SequencePrediction, sizes: &[usize], segments: usize) -> Vec<Vec<f64>> {
@@ -40,40 +39,12 @@ fn l1(a: &[f64], b: &[f64]) -> f64 {
 }
 
 fn main() -> anyhow::Result<()> {
-    let ctx = Context::exploration();
-    let which = std::env::var("DATA").unwrap_or_else(|_| "ui-prmd".into());
-    let (classes, seqs, val): (Vec<String>, Vec<LabelledSequence>, Vec<u32>) = if which == "cad60" {
-        let d = cad60(&ctx, Encoding::Joints)?;
-        let s: Vec<LabelledSequence> = d.sequences.into_iter().filter(|s| s.subject != 4).collect();
-        let v = std::env::var("VAL")
-            .map(|v| v.parse().unwrap())
-            .unwrap_or(3);
-        (d.classes, s, vec![v])
-    } else {
-        let dir = ctx
-            .dataset_dir(datasets::DatasetId::UiPrmd)
-            .expect("UI-PRMD");
-        let ds = datasets::ui_prmd::load(&dir)?;
-        let (c, s) = prepare(&ds.sequences, Encoding::Joints, &|_| true)?;
-        let s: Vec<LabelledSequence> = s.into_iter().filter(|s| s.subject < 8).collect();
-        (c, s, vec![1, 4, 7])
-    };
-    let train: Vec<&LabelledSequence> = seqs.iter().filter(|s| !val.contains(&s.subject)).collect();
-    let test: Vec<&LabelledSequence> = seqs.iter().filter(|s| val.contains(&s.subject)).collect();
-    let spec = std::env::var("SPEC").unwrap_or_else(|_| DEFAULT_GRID[0].to_string());
-    let cand = candidates(
-        &hierarchy::ArchitectureConfig::architecture_a(),
-        &[spec],
-        false,
-        7,
-    )?
-    .remove(0);
-    let (tr, te) = candidate_sets(&cand, &train, &test);
-    let ts: Vec<TrainingSequence> = tr
-        .iter()
-        .map(|s| TrainingSequence::labelled(s.poses.view(), s.label))
-        .collect();
-    let (model, _) = hierarchy::Hierarchy::train(&cand.config, &classes, &ts, &mut |_| {})?;
+    let shared::Trained {
+        classes,
+        train: tr,
+        test: te,
+        model,
+    } = shared::trained_on_validation_split()?;
     let sizes: Vec<usize> = model
         .layers()
         .iter()

@@ -8,11 +8,11 @@
 //! `SOM_DATASETS=... cargo run --release -p bench-eval --example feet_features`
 
 use bench_eval::protocols::recognition::{prepare as prepare_joints, Encoding};
-use bench_eval::protocols::recognition_probes::frame_knn;
 use datasets::Sequence;
-use hierarchy::metrics::ConfusionMatrix;
 use hierarchy::select::LabelledSequence;
 use ndarray::Array2;
+
+mod shared;
 
 /// The first of `names` the layout has.
 fn joint(layout: features::Layout, names: &[&str]) -> anyhow::Result<usize> {
@@ -82,8 +82,6 @@ fn run(
         ("torso 39", false, true),
         ("torso 39 + feet", true, true),
     ] {
-        let mut frame = ConfusionMatrix::new(classes);
-        let mut seq = ConfusionMatrix::new(classes);
         let prepared: Vec<LabelledSequence> = seqs
             .iter()
             .map(|(s, feet)| {
@@ -99,22 +97,8 @@ fn run(
                 }
             })
             .collect();
-        for f in folds {
-            let tr: Vec<&LabelledSequence> = prepared
-                .iter()
-                .filter(|s| !f.contains(&s.subject))
-                .collect();
-            let te: Vec<&LabelledSequence> =
-                prepared.iter().filter(|s| f.contains(&s.subject)).collect();
-            let (fc, sc) = frame_knn(classes, &tr, &te, 1)?;
-            frame.merge(&fc);
-            seq.merge(&sc);
-        }
-        println!(
-            "{name}, {enc}: F per frame {:.1}, sequence accuracy {:.1}",
-            100.0 * frame.metrics().f_score,
-            100.0 * seq.metrics().accuracy
-        );
+        let (f, acc) = shared::frame_knn_over_folds(classes, &prepared, folds)?;
+        println!("{name}, {enc}: F per frame {f:.1}, sequence accuracy {acc:.1}");
     }
     Ok(())
 }

@@ -1,14 +1,12 @@
 //! Exploration (issue 10): sequence votes from the top BMUs' label histograms, on a validation split
 //! of the training subjects only (UI-PRMD: subjects 2, 3, 5, 6 train, 1, 4, 7 validate; CAD-60:
-//! persons 1, 2 train, 3 validates). Prints the sequence accuracy of each vote.
+//! persons 1-3, `VAL` of them validates, 3 by default). Prints the sequence accuracy of each vote.
 //!
-//! `SOM_DATASETS=... DATA=ui-prmd|cad60 cargo run --release -p bench-eval --example seq_votes`
+//! `SOM_DATASETS=... DATA=ui-prmd|cad60 [VAL=1|2|3] [SPEC=...] cargo run --release -p bench-eval --example seq_votes`
 
-use bench_eval::protocols::recognition::{cad60, prepare, Encoding};
-use bench_eval::protocols::Context;
-use hierarchy::select::{candidate_sets, candidates, LabelledSequence, DEFAULT_GRID};
-use hierarchy::TrainingSequence;
 use som_core::network::GrowingNetwork;
+
+mod shared;
 
 fn argmax(v: &[f64]) -> usize {
     let mut b = 0;
@@ -21,37 +19,12 @@ fn argmax(v: &[f64]) -> usize {
 }
 
 fn main() -> anyhow::Result<()> {
-    let ctx = Context::exploration();
-    let which = std::env::var("DATA").unwrap_or_else(|_| "ui-prmd".into());
-    let (classes, seqs, val): (Vec<String>, Vec<LabelledSequence>, Vec<u32>) = if which == "cad60" {
-        let d = cad60(&ctx, Encoding::Joints)?;
-        let s: Vec<LabelledSequence> = d.sequences.into_iter().filter(|s| s.subject != 4).collect();
-        (d.classes, s, vec![3])
-    } else {
-        let dir = ctx
-            .dataset_dir(datasets::DatasetId::UiPrmd)
-            .expect("UI-PRMD");
-        let ds = datasets::ui_prmd::load(&dir)?;
-        let (c, s) = prepare(&ds.sequences, Encoding::Joints, &|_| true)?;
-        let s: Vec<LabelledSequence> = s.into_iter().filter(|s| s.subject < 8).collect();
-        (c, s, vec![1, 4, 7])
-    };
-    let train: Vec<&LabelledSequence> = seqs.iter().filter(|s| !val.contains(&s.subject)).collect();
-    let test: Vec<&LabelledSequence> = seqs.iter().filter(|s| val.contains(&s.subject)).collect();
-    let spec = std::env::var("SPEC").unwrap_or_else(|_| DEFAULT_GRID[0].to_string());
-    let cand = candidates(
-        &hierarchy::ArchitectureConfig::architecture_a(),
-        &[spec],
-        false,
-        7,
-    )?
-    .remove(0);
-    let (tr, te) = candidate_sets(&cand, &train, &test);
-    let ts: Vec<TrainingSequence> = tr
-        .iter()
-        .map(|s| TrainingSequence::labelled(s.poses.view(), s.label))
-        .collect();
-    let (model, _) = hierarchy::Hierarchy::train(&cand.config, &classes, &ts, &mut |_| {})?;
+    let shared::Trained {
+        classes,
+        test: te,
+        model,
+        ..
+    } = shared::trained_on_validation_split()?;
     let labels = model.labels();
     let c = classes.len();
     let mut prior = vec![0.0; c];

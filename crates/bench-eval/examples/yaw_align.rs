@@ -6,11 +6,11 @@
 //! `SOM_DATASETS=... cargo run --release -p bench-eval --example yaw_align`
 
 use bench_eval::protocols::recognition::{prepare, Encoding};
-use bench_eval::protocols::recognition_probes::frame_knn;
 use features::layout::common;
-use hierarchy::metrics::ConfusionMatrix;
 use hierarchy::select::LabelledSequence;
 use ndarray::Array2;
+
+mod shared;
 
 /// The right-to-left vector of the hips plus that of the shoulders, (dx, dz), in frame `t`.
 fn line(p: &Array2<f64>, t: usize) -> (f64, f64) {
@@ -108,26 +108,8 @@ fn run(
                 ..s.clone()
             })
             .collect();
-        let mut frame = ConfusionMatrix::new(classes);
-        let mut seq = ConfusionMatrix::new(classes);
-        for fo in folds {
-            let tr: Vec<&LabelledSequence> = prepared
-                .iter()
-                .filter(|s| !fo.contains(&s.subject))
-                .collect();
-            let te: Vec<&LabelledSequence> = prepared
-                .iter()
-                .filter(|s| fo.contains(&s.subject))
-                .collect();
-            let (fc, sc) = frame_knn(classes, &tr, &te, 1)?;
-            frame.merge(&fc);
-            seq.merge(&sc);
-        }
-        println!(
-            "{name}, {what}: F per frame {:.1}, sequence accuracy {:.1}",
-            100.0 * frame.metrics().f_score,
-            100.0 * seq.metrics().accuracy
-        );
+        let (f, acc) = shared::frame_knn_over_folds(classes, &prepared, folds)?;
+        println!("{name}, {what}: F per frame {f:.1}, sequence accuracy {acc:.1}");
     }
     Ok(())
 }
