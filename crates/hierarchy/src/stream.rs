@@ -50,7 +50,12 @@ pub struct FrameOutput<'a> {
 #[derive(Debug, Clone)]
 pub struct Stream<'m> {
     model: &'m Hierarchy,
+    /// Frames through the layers since the start or the last reset, the held copies included.
     frame: usize,
+    /// Read each sequence as if its first pose had been held for the warm-up ([`Stream::hold_first_pose`]).
+    hold: bool,
+    /// The held copies of the current sequence's first pose (0 or the model's warm-up).
+    held: usize,
     /// The last `motion_lag` raw poses: frame f in slot `f mod motion_lag`.
     raw_ring: Vec<f64>,
     lag: usize,
@@ -100,6 +105,8 @@ impl<'m> Stream<'m> {
         Stream {
             model,
             frame: 0,
+            hold: false,
+            held: 0,
             raw_ring: vec![0.0; model.config.motion_lag.max(1) * d],
             lag: model.config.motion_lag.max(1),
             pose_ring: vec![0.0; pose_capacity * d],
@@ -132,6 +139,7 @@ impl<'m> Stream<'m> {
     /// Starts a new sequence: clears the windows, the recursive contexts, the decision block and the vote.
     pub fn reset(&mut self) {
         self.frame = 0;
+        self.held = 0;
         self.states.iter_mut().for_each(InferenceState::reset);
         self.activations
             .iter_mut()
@@ -177,9 +185,20 @@ impl<'m> Stream<'m> {
         )
     }
 
-    /// Frames pushed since the start or the last reset.
+    /// Frames pushed since the start or the last reset (the held copies of
+    /// [`Stream::hold_first_pose`] not counted).
     pub fn frames(&self) -> usize {
-        self.frame
+        self.frame - self.held
+    }
+
+    /// With `true`, each sequence (from the stream's start, and after every [`Stream::reset`]) is read as
+    /// if its first pose had been held for the model's warm-up before it began, what
+    /// [`crate::select::padded_for_warm_up`] does to a batch and how the recognition protocols score
+    /// every frame: the first frame pushed already has a label, and the frames and decisions keep the
+    /// sequence's own indices. Off by default (the first [`Hierarchy::warm_up`] frames have none).
+    /// Takes effect at the next sequence's first frame.
+    pub fn hold_first_pose(&mut self, on: bool) {
+        self.hold = on;
     }
 
     /// Total capacity of the stream's buffers, in elements; constant over the stream's life (pushing
@@ -202,6 +221,17 @@ impl<'m> Stream<'m> {
     /// Pushes one frame's raw pose (the model's pose dimension, finite). Motion is computed inside from
     /// the previous frame.
     pub fn push(&mut self, pose: &[f64]) -> Result<FrameOutput<'_>> {
+        if self.hold && self.frame == 0 {
+            // The held copies are all inside the warm-up: no label, no decision, nothing to report.
+            for _ in 0..self.model.warm_up() {
+                self.push_frame(pose)?;
+            }
+            self.held = self.frame;
+        }
+        self.push_frame(pose)
+    }
+
+    fn push_frame(&mut self, pose: &[f64]) -> Result<FrameOutput<'_>> {
         let model = self.model;
         let d = model.feature_dim();
         if pose.len() != model.pose_dim {
@@ -215,7 +245,7 @@ impl<'m> Stream<'m> {
         if let Some((column, &value)) = pose.iter().enumerate().find(|(_, v)| !v.is_finite()) {
             return Err(DataError::NonFinite {
                 sequence: 0,
-                frame: self.frame,
+                frame: self.frame - self.held,
                 column,
                 value,
             }
@@ -300,7 +330,10 @@ impl<'m> Stream<'m> {
                 self.near.push((top.node, top.quantization_error));
             }
             let (label, confidence) = self.readout.push(&model.labels, &self.near);
-            let decision = self.block.push(t, label, confidence);
+            let decision = self.block.push(t, label, confidence).map(|d| Decision {
+                frame: d.frame - self.held,
+                ..d
+            });
             if let Some(dec) = decision {
                 self.smoothed = self.vote.push(dec.label);
             }
@@ -309,7 +342,7 @@ impl<'m> Stream<'m> {
             (None, 0.0, None)
         };
         Ok(FrameOutput {
-            frame: t,
+            frame: t - self.held,
             label,
             confidence,
             decision,

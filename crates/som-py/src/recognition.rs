@@ -252,8 +252,11 @@ impl Recognizer {
         Ok(out)
     }
 
-    /// A new live stream (frame by frame) through this model.
-    fn stream(&self, py: Python<'_>) -> RecognizerStream {
+    /// A new live stream (frame by frame) through this model. `from_first_pose=True` reads each sequence
+    /// (from the start and after every `reset`) as if its first pose had been held for the warm-up, as
+    /// `predict_sequence(..., from_first_pose=True)` does: the first frame pushed already has a label.
+    #[pyo3(signature = (from_first_pose=false))]
+    fn stream(&self, py: Python<'_>, from_first_pose: bool) -> RecognizerStream {
         let names = self
             .model
             .class_names()
@@ -261,7 +264,11 @@ impl Recognizer {
             .map(|n| PyString::new(py, n).unbind())
             .collect();
         RecognizerStream {
-            cell: StreamCell::new(self.model.clone(), |m| m.stream()),
+            cell: StreamCell::new(self.model.clone(), |m| {
+                let mut stream = m.stream();
+                stream.hold_first_pose(from_first_pose);
+                stream
+            }),
             names,
         }
     }

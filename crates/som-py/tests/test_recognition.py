@@ -184,3 +184,14 @@ def test_from_first_pose_labels_every_frame(trained):
     pair = trained.class_names[:2]
     among = trained.predict_sequence(poses, among=pair, from_first_pose=True)
     assert all(label in pair for label in among["frame_labels"])
+
+
+def test_a_stream_from_the_first_pose_equals_the_batch(trained):
+    poses = synthetic(2, 1)[1]
+    batch = trained.predict_sequence(poses, from_first_pose=True)
+    stream = trained.stream(from_first_pose=True)
+    for _ in range(2):  # and again after a reset
+        assert [stream.push(row)[0] for row in poses] == batch["frame_labels"]
+        assert stream.frames == len(poses)
+        stream.reset()
+    assert trained.stream().push(poses[0])[0] is None

@@ -209,6 +209,59 @@ fn streaming_equals_batch_and_save_load_keeps_predictions() {
     }
 }
 
+/// A stream holding each sequence's first pose labels every frame as the padded batch does
+/// (`select::padded_for_warm_up`, how the protocols score), with the sequence's own frame and decision
+/// indices; after a reset it holds again; off, it is the plain stream.
+#[test]
+fn a_stream_holding_the_first_pose_equals_the_padded_batch() {
+    let mut config = small(ArchitectureConfig::architecture_a());
+    config.decision_interval = 3;
+    config.frame_window = 5;
+    let (model, test) = train_split(&config);
+    let warm = model.warm_up();
+    assert!(warm > 0);
+    let mut stream = model.stream();
+    stream.hold_first_pose(true);
+    for (_, poses) in &test {
+        let padded = hierarchy::select::padded_for_warm_up(&model, poses.view()).unwrap();
+        let batch = model.predict_sequence(padded.view()).unwrap();
+        stream.reset();
+        let mut decisions = Vec::new();
+        for (t, row) in poses.rows().into_iter().enumerate() {
+            let out = stream.push(row.as_slice().unwrap()).unwrap();
+            assert_eq!(out.frame, t);
+            assert!(out.label.is_some(), "frame {t}");
+            assert_eq!(out.label, batch.frames[warm + t].label, "frame {t}");
+            assert_eq!(
+                out.confidence,
+                batch.frames[warm + t].confidence,
+                "frame {t}"
+            );
+            decisions.extend(out.decision);
+        }
+        assert_eq!(stream.frames(), poses.nrows());
+        let shifted: Vec<_> = batch
+            .decisions
+            .iter()
+            .map(|d| hierarchy::Decision {
+                frame: d.frame - warm,
+                ..*d
+            })
+            .collect();
+        assert_eq!(decisions, shifted);
+    }
+    // Off again: the plain stream, no label during the warm-up.
+    stream.hold_first_pose(false);
+    stream.reset();
+    let poses = &test[0].1;
+    let plain = model.predict_sequence(poses.view()).unwrap();
+    for (t, row) in poses.rows().into_iter().enumerate() {
+        let out = stream.push(row.as_slice().unwrap()).unwrap();
+        assert_eq!(out.label, plain.frames[t].label, "frame {t}");
+    }
+    assert!(plain.frames[..warm].iter().all(|f| f.label.is_none()));
+}
+
 /// Every frame's label and confidence with the default readout (k = w = 1): the top BMU's own, as before
 /// the readout options existed; and the sequence label the majority of those decisions.
 fn assert_plain_readout(model: &Hierarchy, p: &hierarchy::SequencePrediction) {
