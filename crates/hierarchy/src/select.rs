@@ -661,16 +661,63 @@ pub fn select_many(
         }
         jobs
     };
+    // A candidate that is the same model as an earlier one of its grid (the same architecture, copies
+    // and readouts: a variant token with nothing to change, such as a top layer's stride where the top
+    // has no window) is trained and scored once; its results are the earlier one's, bit for bit.
+    let twin: Vec<Vec<usize>> = grids
+        .iter()
+        .enumerate()
+        .map(|(g, (_, grid))| {
+            (0..grid.len())
+                .map(|c| {
+                    let same = |o: &Candidate| {
+                        (&o.config, o.mirror, &o.readouts)
+                            == (&grid[c].config, grid[c].mirror, &grid[c].readouts)
+                    };
+                    let first = grid.iter().position(same).expect("itself");
+                    if first != c {
+                        progress.say(format!(
+                            "  {}{} is the same model as {} here: scored once",
+                            prefix(g),
+                            grid[c].name,
+                            grid[first].name
+                        ));
+                    }
+                    first
+                })
+                .collect()
+        })
+        .collect();
+    // The distinct jobs of `jobs` (each twin mapped to its first), and where each job's result is.
+    let distinct = |jobs: &[(usize, usize, usize)]| {
+        let mut unique: Vec<(usize, usize, usize)> = Vec::new();
+        let at: Vec<usize> = jobs
+            .iter()
+            .map(|&(g, c, f)| {
+                let key = (g, twin[g][c], f);
+                unique.iter().position(|u| *u == key).unwrap_or_else(|| {
+                    unique.push(key);
+                    unique.len() - 1
+                })
+            })
+            .collect();
+        (unique, at)
+    };
+    let run = |stage: &str, jobs: &[(usize, usize, usize)]| -> Result<Vec<Vec<Evaluation>>> {
+        let (unique, at) = distinct(jobs);
+        progress.stage(stage, unique.len());
+        let done = longest_first(&unique, cost, work)?;
+        Ok(at.iter().map(|&i| done[i].clone()).collect())
+    };
     let mut jobs: Vec<(usize, usize, usize)>;
     let mut folds: Vec<Vec<Evaluation>>;
     match schedule {
         Schedule::Halving if groups.len() > 1 => {
             jobs = every(0..1, &|_, _| true);
-            progress.stage(
+            folds = run(
                 "validation, first fold (every candidate; the better half goes on)",
-                jobs.len(),
-            );
-            folds = longest_first(&jobs, cost, work)?;
+                &jobs,
+            )?;
             // Per grid, its candidates by their first fold's best F (over their readouts), best first,
             // ties to the earlier candidate; the first half (rounded up) goes on.
             let mut ahead: Vec<(usize, usize)> = Vec::new();
@@ -697,20 +744,18 @@ pub fn select_many(
                 }
             }
             let rest = every(1..groups.len(), &|g, c| ahead.contains(&(g, c)));
-            progress.stage(
+            folds.extend(run(
                 "validation, other folds (the better half of the candidates)",
-                rest.len(),
-            );
-            folds.extend(longest_first(&rest, cost, work)?);
+                &rest,
+            )?);
             jobs.extend(rest);
         }
         _ => {
             jobs = every(0..groups.len(), &|_, _| true);
-            progress.stage(
+            folds = run(
                 "validation folds (candidates x training persons left out)",
-                jobs.len(),
-            );
-            folds = longest_first(&jobs, cost, work)?;
+                &jobs,
+            )?;
         }
     }
     let all_folds = groups.len().max(1);

@@ -582,3 +582,66 @@ fn grids_selected_together_and_halved_keep_their_choices() {
         Err(HierarchyError::Data(DataError::NoCandidates))
     ));
 }
+
+/// A candidate that is the same model as an earlier one of its grid (here a top-layer stride over a top
+/// without a window, and an exact copy under another name) is trained and scored once: the stages
+/// count the distinct jobs, its scores are the earlier one's, and the choice is as without it.
+#[test]
+fn a_grid_scores_each_distinct_model_once() {
+    use hierarchy::select::{self, Candidate, SelectionProgress};
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    #[derive(Default)]
+    struct Count {
+        staged: AtomicUsize,
+        advanced: AtomicUsize,
+        twins: AtomicUsize,
+    }
+    impl SelectionProgress for Count {
+        fn stage(&self, _what: &str, total: usize) {
+            self.staged.fetch_add(total, Ordering::Relaxed);
+        }
+        fn say(&self, line: String) {
+            if line.contains("scored once") {
+                self.twins.fetch_add(1, Ordering::Relaxed);
+            }
+        }
+        fn advance(&self) {
+            self.advanced.fetch_add(1, Ordering::Relaxed);
+        }
+    }
+    let (names, labelled) = labelled(|s, _| s < 3);
+    let refs: Vec<&LabelledSequence> = labelled.iter().collect();
+    let base = small(ArchitectureConfig::architecture_b());
+    let specs: Vec<String> = ["preset", "ststride60", "d0.8"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    let mut grid = select::candidates(&base, &specs, true, 7).unwrap();
+    let copy = Candidate {
+        name: "copy".into(),
+        ..grid[2].clone()
+    };
+    grid.push(copy);
+    assert_eq!(grid[1].config, grid[0].config, "B's top has no window");
+    let count = Count::default();
+    let folds = select::validation_folds(&select::subjects(&refs), usize::MAX).len();
+    let chosen = select::select(&count, &grid, &names, &refs).unwrap();
+    assert_eq!(count.twins.load(Ordering::Relaxed), 2);
+    assert_eq!(count.staged.load(Ordering::Relaxed), 2 * folds);
+    assert_eq!(count.advanced.load(Ordering::Relaxed), 2 * folds);
+    let same = |a: &select::Validation, b: &select::Validation| {
+        (a.f_frame, a.f_window, a.sequence_accuracy) == (b.f_frame, b.f_window, b.sequence_accuracy)
+    };
+    for (x, y) in [(0, 1), (2, 3)] {
+        assert!(chosen.scores[x]
+            .iter()
+            .zip(&chosen.scores[y])
+            .all(|(a, b)| same(a, b)));
+    }
+    let alone = select::select(&(), &[grid[0].clone(), grid[2].clone()], &names, &refs).unwrap();
+    assert_eq!(
+        grid[chosen.candidate].config,
+        [&grid[0], &grid[2]][alone.candidate].config
+    );
+    assert_eq!(chosen.readout, alone.readout);
+}
