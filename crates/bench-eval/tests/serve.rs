@@ -86,12 +86,60 @@ fn fixture() -> &'static Fixture {
 }
 
 fn models(f: &Fixture) -> Arc<Models> {
+    models_held(f, false)
+}
+
+fn models_held(f: &Fixture, from_first_pose: bool) -> Arc<Models> {
     Arc::new(Models {
         assessor: bench_eval::assess_cli::load_model(&f.assessor).unwrap(),
         recogniser: Some(bench_eval::serve::models::load_recogniser(&f.recogniser).unwrap()),
         predict: 30,
+        recognise_from_first_pose: from_first_pose,
         description: "test".into(),
     })
+}
+
+/// Each repetition's frame messages' `action.frame_label`, in order, through one engine.
+fn frame_labels(models: &Models, csv: &str) -> Vec<Vec<Value>> {
+    let mut engine = bench_eval::serve::engine::Engine::new("t", models);
+    let mut reps: Vec<Vec<Value>> = Vec::new();
+    let mut last = None;
+    for (i, line) in csv.lines().enumerate() {
+        for m in engine.push_line(line, i + 1, "test.csv") {
+            let v: Value = serde_json::from_str(&m.text).unwrap();
+            assert_ne!(v["type"], "error", "{v}");
+            if v["type"] != "frame" {
+                continue;
+            }
+            if last.as_ref() != Some(&v["repetition"]) {
+                last = Some(v["repetition"].clone());
+                reps.push(Vec::new());
+            }
+            reps.last_mut()
+                .unwrap()
+                .push(v["action"]["frame_label"].clone());
+        }
+    }
+    reps
+}
+
+#[test]
+fn from_first_pose_names_an_action_from_each_repetitions_first_frame() {
+    let f = fixture();
+    let plain = frame_labels(&models_held(f, false), &f.short);
+    let held = frame_labels(&models_held(f, true), &f.short);
+    assert_eq!(plain.len(), 2, "two repetitions");
+    assert_eq!(held.len(), 2);
+    let warm = models(f).recogniser.as_ref().unwrap().warm_up();
+    assert!(warm > 0);
+    for (p, h) in plain.iter().zip(&held) {
+        assert_eq!(p.len(), h.len(), "one message a frame either way");
+        // Plain: the warm-up's frames name nothing; held: every frame names an action.
+        assert!(p[..warm.min(p.len())].iter().all(Value::is_null), "{p:?}");
+        assert!(h.iter().all(Value::is_string), "{h:?}");
+    }
+    let hello = models_held(f, true).hello(&Value::Null, 0);
+    assert_eq!(hello["from_first_pose"], true);
 }
 
 async fn connect(addr: std::net::SocketAddr, path: &str) -> Socket {

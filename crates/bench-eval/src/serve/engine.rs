@@ -46,6 +46,9 @@ pub struct Models {
     pub recogniser: Option<Hierarchy>,
     /// Steps of predicted continuation in each frame message.
     pub predict: usize,
+    /// Read each repetition as if its first pose had been held for the recogniser's warm-up
+    /// ([`hierarchy::Stream::hold_first_pose`]): its first frame already names an action.
+    pub recognise_from_first_pose: bool,
     /// Where the models came from, for the page.
     pub description: String,
 }
@@ -73,6 +76,7 @@ impl Models {
             "window": t.fixed.window,
             "unit": self.assessor.unit(),
             "classes": self.recogniser.as_ref().map(|r| r.class_names().to_vec()),
+            "from_first_pose": self.recognise_from_first_pose,
             "predict": self.predict,
             "models": self.description,
             "replay": replay,
@@ -109,7 +113,11 @@ impl<'m> Engine<'m> {
             id: id.to_string(),
             models,
             live: LiveStream::new(&models.assessor, models.predict),
-            recognise: models.recogniser.as_ref().map(Hierarchy::stream),
+            recognise: models.recogniser.as_ref().map(|m| {
+                let mut s = m.stream();
+                s.hold_first_pose(models.recognise_from_first_pose);
+                s
+            }),
             repetition: None,
             repetitions: 0,
             messages: 0,

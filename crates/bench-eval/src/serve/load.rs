@@ -293,6 +293,7 @@ pub fn run_load(cmd: &LoadCmd) -> Result<LoadReport> {
         replay: None,
         speed: 1.0,
         looped: false,
+        from_first_pose: false,
         input: None,
         addr: "127.0.0.1:0".parse()?,
         predict: cmd.predict,

@@ -66,6 +66,11 @@ pub struct ServeCmd {
     /// An action recogniser (from `recognise-train`): the page then shows the recognised action.
     #[arg(long)]
     pub recogniser: Option<PathBuf>,
+    /// Recognise each repetition as if its first pose had been held for the recogniser's warm-up, as the
+    /// recognition protocols score every frame: its first frame already names an action (without it,
+    /// the first frames of each repetition name none until the recogniser's windows have filled).
+    #[arg(long)]
+    pub from_first_pose: bool,
     /// A recording (skeleton CSV, as `assess` reads) to replay at its frame rate.
     #[arg(long, conflicts_with = "input")]
     pub replay: Option<PathBuf>,

@@ -238,11 +238,17 @@ pub fn prepare(cmd: &ServeCmd) -> Result<(Models, Option<Recording>)> {
         }
         None => None,
     };
+    if cmd.from_first_pose && recogniser.is_none() {
+        bail!(
+            "--from-first-pose reads the recogniser's input: give --recogniser MODEL (or --demo)"
+        );
+    }
     Ok((
         Models {
             assessor,
             recogniser,
             predict: cmd.predict,
+            recognise_from_first_pose: cmd.from_first_pose,
             description: description.join("; "),
         },
         recording,
