@@ -14,14 +14,95 @@ use crate::ArchitectureConfig;
 /// minus the head, (x, y, z) each.
 pub const HAND_FEATURES: usize = 6;
 
+/// The values [`crate::ArchitectureConfig::hand_spread`] appends: the spread of the left and the
+/// right hand's (x, y, z).
+pub const SPREAD_FEATURES: usize = 6;
+
 /// The width of the frames the layers read for raw frames of `input_dim` values under `config`.
 pub fn feature_dim(config: &ArchitectureConfig, input_dim: usize) -> usize {
+    spread_offset(config, input_dim)
+        + if config.hand_spread > 0 {
+            SPREAD_FEATURES
+        } else {
+            0
+        }
+}
+
+/// Where the hand spread's values start in a prepared frame: after the raw values and the head-relative
+/// hands.
+pub fn spread_offset(config: &ArchitectureConfig, input_dim: usize) -> usize {
     input_dim
         + if config.head_relative_hands {
             HAND_FEATURES
         } else {
             0
         }
+}
+
+/// Whether `config` changes the raw frames at all (else the layers read them as they are).
+pub fn changes_frames(config: &ArchitectureConfig) -> bool {
+    config.torso_scaling || config.head_relative_hands || config.hand_spread > 0
+}
+
+/// The hand spread of [`crate::ArchitectureConfig::hand_spread`] over a stream of frames: the last
+/// `window` frames' hands (torso-scaled when the config scales) and, for each of the 6 coordinates,
+/// their standard deviation (the population one, over the frames seen so far while fewer than `window`
+/// have come). Batch preparation ([`prepared`]) and [`crate::Stream`] both run one, frame by frame, so
+/// the two give the same values to the bit.
+#[derive(Debug, Clone)]
+pub struct HandSpread {
+    window: usize,
+    ring: Vec<[f64; SPREAD_FEATURES]>,
+    seen: usize,
+}
+
+impl HandSpread {
+    /// An empty spread over `window` frames (at least 1).
+    pub fn new(window: usize) -> Self {
+        let window = window.max(1);
+        HandSpread {
+            window,
+            ring: vec![[0.0; SPREAD_FEATURES]; window],
+            seen: 0,
+        }
+    }
+
+    /// Forgets every frame (a new sequence).
+    pub fn reset(&mut self) {
+        self.seen = 0;
+    }
+
+    /// Takes the hands of `frame` (a prepared 39-value frame, or longer: the common 13 joints, left hand
+    /// sixth, right hand ninth) and writes the spread of the last `window` frames' hands, this one
+    /// included, into `out` (6 values). Frames of other widths write zeros.
+    pub fn push(&mut self, frame: &[f64], out: &mut [f64]) {
+        if frame.len() < TORSO_SCALED_DIM {
+            out[..SPREAD_FEATURES].fill(0.0);
+            return;
+        }
+        let mut hands = [0.0; SPREAD_FEATURES];
+        for (k, hand) in [5usize, 8].into_iter().enumerate() {
+            hands[3 * k..3 * k + 3].copy_from_slice(&frame[3 * hand..3 * hand + 3]);
+        }
+        self.ring[self.seen % self.window] = hands;
+        self.seen += 1;
+        let n = self.seen.min(self.window);
+        // Oldest first, so that the sums run in the same order whatever the ring's phase.
+        let first = self.seen - n;
+        for (c, o) in out[..SPREAD_FEATURES].iter_mut().enumerate() {
+            let mut sum = 0.0;
+            for t in first..self.seen {
+                sum += self.ring[t % self.window][c];
+            }
+            let mean = sum / n as f64;
+            let mut sq = 0.0;
+            for t in first..self.seen {
+                let d = self.ring[t % self.window][c] - mean;
+                sq += d * d;
+            }
+            *o = (sq / n as f64).sqrt();
+        }
+    }
 }
 
 /// One raw frame as the layers read it: torso-scaled if the config asks (39 values only), then with
@@ -42,19 +123,26 @@ pub fn frame_features(config: &ArchitectureConfig, raw: &[f64], out: &mut [f64])
     }
 }
 
-/// Every frame of a sequence as the layers read it ([`frame_features`]); None when the config changes
-/// nothing (the raw frames are read as they are).
+/// Every frame of a sequence as the layers read it ([`frame_features`], then the hand spread); None
+/// when the config changes nothing (the raw frames are read as they are).
 pub fn prepared(config: &ArchitectureConfig, poses: ArrayView2<'_, f64>) -> Option<Array2<f64>> {
-    if !config.torso_scaling && !config.head_relative_hands {
+    if !changes_frames(config) {
         return None;
     }
     let d = feature_dim(config, poses.ncols());
+    let at = spread_offset(config, poses.ncols());
+    let mut spread = (config.hand_spread > 0).then(|| HandSpread::new(config.hand_spread));
     let mut out = Array2::zeros((poses.nrows(), d));
     for (row, mut o) in poses.outer_iter().zip(out.outer_iter_mut()) {
         let raw = row
             .as_slice()
             .map_or_else(|| row.to_vec().into(), std::borrow::Cow::Borrowed);
-        frame_features(config, &raw, o.as_slice_mut().expect("standard layout"));
+        let o = o.as_slice_mut().expect("standard layout");
+        frame_features(config, &raw, o);
+        if let Some(s) = spread.as_mut() {
+            let (frame, rest) = o.split_at_mut(at);
+            s.push(frame, rest);
+        }
     }
     Some(out)
 }

@@ -17,23 +17,29 @@ use crate::labels::LabelTable;
 use crate::model::{resolve, Hierarchy, Layer};
 use crate::normalize::Scaler;
 
-/// The newest model format this build writes and reads: version 3 has the options version 2 did not
-/// (a layer's `stride`, `motion = "speed"`, `head_relative_hands`). A model that uses none of them is
-/// written as version 2 ([`format_version`]), byte for byte as before, so builds that know only
-/// version 2 still read it and refuse, by its version, a model they would misread.
-pub const FORMAT_VERSION: u32 = 3;
+/// The newest model format this build writes and reads: version 4 has the option version 3 did not
+/// (`hand_spread`), version 3 those version 2 did not (a layer's `stride`, `motion = "speed"`,
+/// `head_relative_hands`). A model is written in the oldest version that holds its options
+/// ([`format_version`]), byte for byte as that version was, so builds that know only an older version
+/// still read it and refuse, by its version, a model they would misread.
+pub const FORMAT_VERSION: u32 = 4;
 
-/// The older model format this build still reads and writes (see [`FORMAT_VERSION`]).
+/// The format of the options before `hand_spread` (see [`FORMAT_VERSION`]); still read and written.
+pub const FORMAT_VERSION_3: u32 = 3;
+
+/// The oldest model format this build still reads and writes (see [`FORMAT_VERSION`]).
 pub const FORMAT_VERSION_2: u32 = 2;
 
-/// The format a model of `config` is written in: [`FORMAT_VERSION`] when it uses an option version 2
-/// lacks, else [`FORMAT_VERSION_2`].
+/// The format a model of `config` is written in: the oldest of [`FORMAT_VERSION_2`],
+/// [`FORMAT_VERSION_3`] and [`FORMAT_VERSION`] that has every option it uses.
 pub fn format_version(config: &crate::ArchitectureConfig) -> u32 {
-    let newer = config.head_relative_hands
+    let v3 = config.head_relative_hands
         || config.motion != crate::MotionEncoding::Difference
         || config.layers.iter().any(|l| l.stride != 1);
-    if newer {
+    if config.hand_spread > 0 {
         FORMAT_VERSION
+    } else if v3 {
+        FORMAT_VERSION_3
     } else {
         FORMAT_VERSION_2
     }
@@ -100,7 +106,7 @@ impl Hierarchy {
             som_core::persist::unseal(bytes).map_err(SnapshotError::from)?;
         match som_core::persist::check_header(document, MAGIC, FORMAT_VERSION) {
             Err(som_core::persist::HeaderError::Version { found, .. })
-                if found == FORMAT_VERSION_2 => {}
+                if found == FORMAT_VERSION_2 || found == FORMAT_VERSION_3 => {}
             other => other.map_err(SnapshotError::from)?,
         }
         som_core::persist::require_checksum(integrity).map_err(SnapshotError::from)?;
@@ -120,11 +126,16 @@ impl Hierarchy {
         if file.pose_dim == 0 {
             return Err(invalid("pose dimension 0".into()));
         }
-        if file.config.head_relative_hands && file.pose_dim != crate::scaling::TORSO_SCALED_DIM {
-            return Err(invalid(format!(
-                "head_relative_hands with a pose of {} values (39 expected)",
-                file.pose_dim
-            )));
+        for (on, key) in [
+            (file.config.head_relative_hands, "head_relative_hands"),
+            (file.config.hand_spread > 0, "hand_spread"),
+        ] {
+            if on && file.pose_dim != crate::scaling::TORSO_SCALED_DIM {
+                return Err(invalid(format!(
+                    "{key} with a pose of {} values (39 expected)",
+                    file.pose_dim
+                )));
+            }
         }
         let feature_dim = crate::scaling::feature_dim(&file.config, file.pose_dim);
         file.pose_scaler

@@ -82,6 +82,8 @@ pub struct Stream<'m> {
     /// With more than one neighbour read, the top's weights blocked for the scan (the plain scan's
     /// result to the bit, eight distances side by side).
     top_blocks: Option<NodeBlocks>,
+    /// The hand spread's recent frames ([`crate::ArchitectureConfig::hand_spread`]), if the model has it.
+    spread: Option<crate::scaling::HandSpread>,
 }
 
 impl<'m> Stream<'m> {
@@ -116,6 +118,8 @@ impl<'m> Stream<'m> {
             motion_dim: model.motion_dim(),
             motion_raw: vec![0.0; model.motion_dim()],
             features: vec![0.0; model.feature_dim()],
+            spread: (model.config.hand_spread > 0)
+                .then(|| crate::scaling::HandSpread::new(model.config.hand_spread)),
             node_rings: layer_capacity.iter().map(|&c| vec![0; c]).collect(),
             states: layers.iter().map(|l| l.network.new_state()).collect(),
             inputs: layers.iter().map(|l| vec![0.0; l.input_dim]).collect(),
@@ -148,6 +152,9 @@ impl<'m> Stream<'m> {
         self.vote.reset();
         self.smoothed = None;
         self.readout.reset();
+        if let Some(s) = self.spread.as_mut() {
+            s.reset();
+        }
     }
 
     /// Restricts the labels from here on to the classes `classes` (ids), the streaming form of
@@ -251,9 +258,15 @@ impl<'m> Stream<'m> {
             }
             .into());
         }
-        // The config's torso scaling and head-relative hands, as in training (crate::scaling).
-        let pose: &[f64] = if model.config.torso_scaling || model.config.head_relative_hands {
+        // The config's torso scaling, head-relative hands and hand spread, as in training
+        // (crate::scaling).
+        let pose: &[f64] = if crate::scaling::changes_frames(&model.config) {
             crate::scaling::frame_features(&model.config, pose, &mut self.features);
+            if let Some(s) = self.spread.as_mut() {
+                let at = crate::scaling::spread_offset(&model.config, pose.len());
+                let (frame, rest) = self.features.split_at_mut(at);
+                s.push(frame, rest);
+            }
             &self.features
         } else {
             pose

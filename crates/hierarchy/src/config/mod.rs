@@ -15,6 +15,7 @@
 //! readout_neighbours = 1       # a frame's histogram: the k nearest top nodes, weighted by 1/distance, default 1
 //! torso_scaling = false        # divide each 39-value frame by its torso length before anything, default false
 //! head_relative_hands = false  # append both hands minus the head (6 values) to each 39-value frame, default false
+//! hand_spread = 0              # append each hand coordinate's spread over the last n frames (6 values), 0 (default): none
 //! motion = "difference"        # difference (default, the chapter's M_t) | speed: one |P_t - P_(t-lag)| per joint
 //!
 //! [layers.pose1]               # one table per layer; the name is free except "pose" and "motion"
@@ -58,6 +59,9 @@ use crate::error::ConfigError;
 
 /// The largest window accepted.
 pub const MAX_WINDOW: usize = 64;
+
+/// The longest [`ArchitectureConfig::hand_spread`] window, in frames (10 s at 30 Hz).
+pub const MAX_HAND_SPREAD: usize = 300;
 
 /// The most frames a layer's window may span, (q - 1) s + 1 (window q, stride s).
 pub const MAX_SPAN: usize = 1024;
@@ -331,6 +335,14 @@ pub struct ArchitectureConfig {
     /// validation in the protocols); the raw frames a model reads stay the 39 values. Default false.
     #[serde(default, skip_serializing_if = "is_false")]
     pub head_relative_hands: bool,
+    /// Append, to every 39-value frame, the spread (standard deviation) of each hand coordinate over the
+    /// last `hand_spread` frames, the frame itself included (6 values, after the torso scaling and the
+    /// head-relative hands; [`crate::scaling::HandSpread`]): how much the hands have been moving lately,
+    /// which a single pose lacks (a hand held at the ear against one that comes and goes to the mouth).
+    /// Causal, so streaming gives what batch inference gives. Not in the chapter (a departure, chosen by
+    /// validation in the protocols); 0, the default, appends nothing.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub hand_spread: usize,
     /// What the motion stream carries ([`MotionEncoding`]; default the chapter's differences).
     #[serde(default, skip_serializing_if = "is_difference")]
     pub motion: MotionEncoding,
@@ -348,6 +360,10 @@ fn is_one(v: &usize) -> bool {
 
 fn is_difference(v: &MotionEncoding) -> bool {
     *v == MotionEncoding::Difference
+}
+
+fn is_zero(v: &usize) -> bool {
+    *v == 0
 }
 
 fn is_false(v: &bool) -> bool {
@@ -426,6 +442,7 @@ impl ArchitectureConfig {
             torso_scaling: parse::get_bool(&doc, "top level", "torso_scaling", false)?,
             motion: get_enum(&doc, "top level", "motion", MotionEncoding::Difference)?,
             head_relative_hands: parse::get_bool(&doc, "top level", "head_relative_hands", false)?,
+            hand_spread: get_usize(&doc, "top level", "hand_spread", 0)?,
             layers,
         };
         config.validate()?;
@@ -479,6 +496,12 @@ impl ArchitectureConfig {
         if self.head_relative_hands {
             doc.insert("head_relative_hands".into(), Value::Boolean(true));
         }
+        if self.hand_spread != 0 {
+            doc.insert(
+                "hand_spread".into(),
+                Value::Integer(self.hand_spread as i64),
+            );
+        }
         if self.motion != MotionEncoding::Difference {
             doc.insert("motion".into(), Value::try_from(self.motion).expect("enum"));
         }
@@ -531,6 +554,16 @@ impl ArchitectureConfig {
                 format!(
                     "must be in 1..={MAX_FRAME_WINDOW} (1: the top BMU's own label), got {}",
                     self.frame_window
+                ),
+            ));
+        }
+        if self.hand_spread > MAX_HAND_SPREAD {
+            return Err(parse::bad(
+                "top level",
+                "hand_spread",
+                format!(
+                    "must be in 0..={MAX_HAND_SPREAD} (0: none; n: the last n frames), got {}",
+                    self.hand_spread
                 ),
             ));
         }
@@ -755,6 +788,7 @@ impl ArchitectureConfig {
             torso_scaling: false,
             motion: MotionEncoding::Difference,
             head_relative_hands: false,
+            hand_spread: 0,
             frame_window: 1,
             readout_neighbours: 1,
             layers: vec![
@@ -798,6 +832,7 @@ impl ArchitectureConfig {
             torso_scaling: false,
             motion: MotionEncoding::Difference,
             head_relative_hands: false,
+            hand_spread: 0,
             frame_window: 1,
             readout_neighbours: 1,
             layers: vec![

@@ -2,7 +2,7 @@
 
 use super::*;
 
-pub(super) const TOP_KEYS: [&str; 14] = [
+pub(super) const TOP_KEYS: [&str; 15] = [
     "name",
     "seed",
     "normalization",
@@ -16,6 +16,7 @@ pub(super) const TOP_KEYS: [&str; 14] = [
     "torso_scaling",
     "motion",
     "head_relative_hands",
+    "hand_spread",
     "layers",
 ];
 pub(super) const LAYER_KEYS: [&str; 10] = [

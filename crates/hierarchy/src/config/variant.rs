@@ -61,7 +61,8 @@ pub fn with_subsample(
 ///   min-max; `lagX`: motion over X frames; `mw=X`: the top
 ///   layer's weight on its motion inputs; `lrX`/`nlrX`: GWR BMU / neighbour learning rate; `hX`: GWR firing threshold h_T;
 ///   `hands`: both hands relative to the head appended to every frame
-///   ([`ArchitectureConfig::head_relative_hands`]); `speed`: the motion stream carries one speed per joint ([`crate::MotionEncoding::Speed`]);
+///   ([`ArchitectureConfig::head_relative_hands`]); `spreadW`: each hand coordinate's spread over the
+///   last W frames appended to every frame ([`ArchitectureConfig::hand_spread`]); `speed`: the motion stream carries one speed per joint ([`crate::MotionEncoding::Speed`]);
 ///   `strideX`: every layer with a window of more than one vector takes every X-th frame into it
 ///   ([`crate::LayerConfig::stride`]); `ststrideX`: the top layer's stride only; `capX`: node caps times X; `gng`: GNG layers (one insertion every 100 inputs); `subA/B`: layer-1 /
 ///   higher-layer subsampling; `mirror`: no change to the architecture, the protocol adds mirrored
@@ -96,6 +97,7 @@ pub fn variant(base: &ArchitectureConfig, spec: &str) -> Result<ArchitectureConf
             "speed" => c.motion = crate::config::MotionEncoding::Speed,
             "hands" => c.head_relative_hands = true,
             _ if t.starts_with("lag") => c.motion_lag = num(t, "lag")? as usize,
+            _ if t.starts_with("spread") => c.hand_spread = num(t, "spread")? as usize,
             _ if t.starts_with("mw=") => {
                 // The top layer's factor on its motion-side inputs (inputs whose name has "motion").
                 let w = num(t, "mw=")?;

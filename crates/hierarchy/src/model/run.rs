@@ -28,7 +28,14 @@ impl Hierarchy {
         sequences: &[TrainingSequence<'_>],
         progress: &mut dyn FnMut(TrainProgress<'_>) -> std::ops::ControlFlow<()>,
     ) -> Result<(Hierarchy, TrainingReport)> {
-        if config.head_relative_hands {
+        let hands_key = if config.head_relative_hands {
+            Some("head_relative_hands")
+        } else if config.hand_spread > 0 {
+            Some("hand_spread")
+        } else {
+            None
+        };
+        if let Some(key) = hands_key {
             if let Some((i, s)) = sequences
                 .iter()
                 .enumerate()
@@ -36,7 +43,7 @@ impl Hierarchy {
             {
                 return Err(crate::ConfigError::BadValue {
                     table: "top level".into(),
-                    key: "head_relative_hands".into(),
+                    key: key.into(),
                     message: format!(
                         "needs frames of 39 hip-relative joint values (13 joints x 3); sequence {i} has {}",
                         s.poses.ncols()

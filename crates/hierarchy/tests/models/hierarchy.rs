@@ -1052,27 +1052,88 @@ fn train_on_first_columns(config: &ArchitectureConfig, columns: usize) -> Hierar
 }
 
 /// The model format: version 2 for a model without the options version 2 lacks (byte for byte as
-/// before, so older builds read it), version 3 with a stride, joint speeds or head-relative hands; a
-/// version-3 model relabelled as version 2 (which an older build would misread) is refused.
+/// before, so older builds read it), version 3 with a stride, joint speeds or head-relative hands,
+/// version 4 with the hand spread; a model relabelled as an older version (which an older build would
+/// misread) is refused.
 #[test]
-fn models_with_the_newer_options_are_written_as_format_3() {
-    use hierarchy::snapshot::{format_version, FORMAT_VERSION, FORMAT_VERSION_2};
+fn models_are_written_in_the_oldest_format_that_holds_their_options() {
+    use hierarchy::snapshot::{format_version, FORMAT_VERSION, FORMAT_VERSION_2, FORMAT_VERSION_3};
     let plain = small(ArchitectureConfig::architecture_a());
     assert_eq!(format_version(&plain), FORMAT_VERSION_2);
     for spec in ["hands", "speed", "stride2"] {
         let c = hierarchy::config::variant::variant(&plain, spec).unwrap();
+        assert_eq!(format_version(&c), FORMAT_VERSION_3, "{spec}");
+    }
+    for spec in ["spread15", "hands+spread15"] {
+        let c = hierarchy::config::variant::variant(&plain, spec).unwrap();
         assert_eq!(format_version(&c), FORMAT_VERSION, "{spec}");
     }
-    let config = hierarchy::config::variant::variant(&plain, "hands").unwrap();
-    let (model, _) = train_split(&config);
-    let bytes = model.to_bytes().unwrap();
-    let relabelled = with_version(&bytes, FORMAT_VERSION_2 as u8);
-    let err = Hierarchy::from_bytes(&relabelled).unwrap_err().to_string();
-    assert!(err.contains("format version 2"), "{err}");
-    // The same document with its version set back to 3 loads (the relabelling alone broke it).
-    let back = with_version(&relabelled, FORMAT_VERSION as u8);
-    assert_eq!(back, bytes);
-    assert!(Hierarchy::from_bytes(&back).is_ok());
+    for (spec, v) in [("hands", FORMAT_VERSION_3), ("spread9", FORMAT_VERSION)] {
+        let config = hierarchy::config::variant::variant(&plain, spec).unwrap();
+        let (model, _) = train_split(&config);
+        let bytes = model.to_bytes().unwrap();
+        for older in (FORMAT_VERSION_2..v).rev() {
+            let relabelled = with_version(&bytes, older as u8);
+            let err = Hierarchy::from_bytes(&relabelled).unwrap_err().to_string();
+            assert!(err.contains(&format!("format version {older}")), "{err}");
+            // The same document with its version set back loads (the relabelling alone broke it).
+            let back = with_version(&relabelled, v as u8);
+            assert_eq!(back, bytes);
+        }
+        assert!(Hierarchy::from_bytes(&bytes).is_ok());
+    }
+}
+
+/// `hand_spread`: each hand coordinate's standard deviation over the last n frames (fewer at the
+/// start) appended after the head-relative hands, inside the model; batch, streaming (after a reset
+/// too) and a saved model agree frame by frame; the key is written only when set; other widths and an
+/// over-long window are refused by name.
+#[test]
+fn the_hand_spread_is_appended_inside_the_model_and_streams_as_it_batches() {
+    let mut config = small(ArchitectureConfig::architecture_a());
+    assert!(!config.to_toml_string().contains("hand_spread"));
+    config.hand_spread = 3;
+    config.head_relative_hands = true;
+    // The spread by hand: left hand x over 1, 2 and 3 frames of 0, 2, 4 (then 2, 4, 6).
+    let mut poses = Array2::<f64>::zeros((4, 39));
+    for t in 0..4 {
+        poses[[t, 15]] = 2.0 * t as f64;
+        poses[[t, 25]] = 1.0;
+    }
+    let prepared = hierarchy::scaling::prepared(&config, poses.view()).unwrap();
+    assert_eq!(prepared.ncols(), 51);
+    let want = [0.0, 1.0, (8.0f64 / 3.0).sqrt(), (8.0f64 / 3.0).sqrt()];
+    for (t, w) in want.iter().enumerate() {
+        assert!((prepared[[t, 45]] - w).abs() < 1e-12, "frame {t}");
+        // The right hand's y never moves; nothing else of the hands moves either.
+        assert_eq!(&prepared.row(t).as_slice().unwrap()[46..51], &[0.0; 5]);
+    }
+    let text = config.to_toml_string();
+    assert!(text.contains("hand_spread = 3"), "{text}");
+    assert_eq!(ArchitectureConfig::from_toml_str(&text).unwrap(), config);
+    let (model, test) = train_split(&config);
+    assert_eq!((model.pose_dim(), model.feature_dim()), (39, 51));
+    assert_eq!(model.layer("pose1").unwrap().input_dim(), 51);
+    let back = Hierarchy::from_bytes(&model.to_bytes().unwrap()).unwrap();
+    let mut stream = model.stream();
+    for (_, poses) in test.iter().take(2) {
+        let batch = model.predict_sequence(poses.view()).unwrap();
+        assert_eq!(back.predict_sequence(poses.view()).unwrap(), batch);
+        stream.reset();
+        for (t, row) in poses.rows().into_iter().enumerate() {
+            let out = stream.push(row.as_slice().unwrap()).unwrap();
+            assert_eq!(out.label, batch.frames[t].label, "frame {t}");
+            assert_eq!(out.confidence, batch.frames[t].confidence, "frame {t}");
+        }
+    }
+    let err = train_on_first_columns(&config, 36);
+    assert!(err.to_string().contains("head_relative_hands"), "{err}");
+    config.head_relative_hands = false;
+    let err = train_on_first_columns(&config, 36);
+    assert!(err.to_string().contains("hand_spread"), "{err}");
+    config.hand_spread = hierarchy::config::MAX_HAND_SPREAD + 1;
+    let err = config.validate().unwrap_err().to_string();
+    assert!(err.contains("hand_spread"), "{err}");
 }
 
 /// A sealed model file with its format version (the first `format_version` key's fixint) set to `v`.
