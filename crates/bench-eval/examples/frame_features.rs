@@ -129,6 +129,24 @@ fn spread(p: &Array2<f64>, w: usize) -> Array2<f64> {
     out
 }
 
+/// Torso-scaled joints plus each joint's speed over `lag` frames averaged over the last `w` frames
+/// (13 values: how much each joint has been moving lately).
+fn mean_speed(p: &Array2<f64>, lag: usize, w: usize) -> Array2<f64> {
+    let s = speeds(p, lag, 1.0);
+    let n = s.nrows();
+    let mut out = Array2::zeros((n, 39 + 13));
+    for i in 0..n {
+        let a = (i + 1).saturating_sub(w);
+        for j in 0..39 {
+            out[[i, j]] = s[[i, j]];
+        }
+        for j in 0..13 {
+            out[[i, 39 + j]] = (a..=i).map(|f| s[[f, 39 + j]]).sum::<f64>() / (i + 1 - a) as f64;
+        }
+    }
+    out
+}
+
 /// Torso-scaled frames t, t - s and t - 2s side by side (clamped at the first frame).
 fn window(p: &Array2<f64>, stride: usize) -> Array2<f64> {
     let t = torso(p);
@@ -248,6 +266,39 @@ fn main() -> anyhow::Result<()> {
         (
             "combo: speeds lag 5 + hand spread 15 + mirror",
             |p| join(&speeds(p, 5, 1.0), &spread(p, 15), 39),
+            true,
+        ),
+        (
+            "combo: speeds lag 5 + head-relative hands + hand spread 15 + mirror",
+            |p| {
+                join(
+                    &join(&speeds(p, 5, 1.0), &head_hands(p), 39),
+                    &spread(p, 15),
+                    39,
+                )
+            },
+            true,
+        ),
+        (
+            "combo: speeds lag 5 + head-relative hands + hand spread 31 + mirror",
+            |p| {
+                join(
+                    &join(&speeds(p, 5, 1.0), &head_hands(p), 39),
+                    &spread(p, 31),
+                    39,
+                )
+            },
+            true,
+        ),
+        (
+            "combo: speeds lag 5 + head-relative hands + mean speed 31 + mirror",
+            |p| {
+                join(
+                    &join(&speeds(p, 5, 1.0), &head_hands(p), 39),
+                    &mean_speed(p, 5, 31),
+                    39,
+                )
+            },
             true,
         ),
         ("torso + hand spread 31 + mirror", |p| spread(p, 31), true),

@@ -224,12 +224,24 @@ fn logistic_predict(
             rows.into_iter().flatten().collect(),
         )?)
     };
-    let xtr = feats(train)?;
-    let xte = feats(test)?;
-    let (mean, inv) = standardiser(&xtr);
-    let xtr = to_nd16(&xtr, &mean, &inv);
-    let xte = to_nd16(&xte, &mean, &inv);
-    let y = nd16::Array1::from_iter(train.iter().map(|s| s.label as usize));
+    let labels: Vec<u32> = train.iter().map(|s| s.label).collect();
+    let _ = classes;
+    logistic_rows(&feats(train)?, &labels, &feats(test)?, alpha)
+}
+
+/// linfa's multinomial logistic regression (L2 penalty `alpha`, 300 iterations) on rows standardised
+/// by the training rows' mean and spread: the label of each test row. One training label only: that
+/// label for every test row.
+pub fn logistic_rows(
+    train: &Array2<f64>,
+    labels: &[u32],
+    test: &Array2<f64>,
+    alpha: f64,
+) -> Result<Vec<u32>> {
+    let (mean, inv) = standardiser(train);
+    let xtr = to_nd16(train, &mean, &inv);
+    let xte = to_nd16(test, &mean, &inv);
+    let y = nd16::Array1::from_iter(labels.iter().map(|&l| l as usize));
     let distinct = {
         let mut l: Vec<usize> = y.iter().copied().collect();
         l.sort();
@@ -239,7 +251,7 @@ fn logistic_predict(
     if distinct.len() < 2 {
         return Ok(vec![
             distinct.first().copied().unwrap_or(0) as u32;
-            test.len()
+            test.nrows()
         ]);
     }
     let data = Dataset::new(xtr, y);
@@ -248,7 +260,6 @@ fn logistic_predict(
         .max_iterations(300)
         .fit(&data)
         .map_err(|e| anyhow::anyhow!("logistic regression: {e}"))?;
-    let _ = classes;
     Ok(model.predict(&xte).iter().map(|&l| l as u32).collect())
 }
 
