@@ -85,8 +85,10 @@ impl ArchitectureConfig {
         let a = table(&self.to_toml_string()).ok()?;
         let b = table(&other.to_toml_string()).ok()?;
         let mut out = Table::new();
-        let defaults =
-            table("frame_window = 1\nreadout_neighbours = 1\ntorso_scaling = false").ok()?;
+        let defaults = table(
+            "frame_window = 1\nreadout_neighbours = 1\ntorso_scaling = false\nhand_spread = 0",
+        )
+        .ok()?;
         for (k, va) in &a {
             if k == "layers" {
                 continue;
@@ -153,6 +155,15 @@ mod tests {
         back.layer_mut("sts").unwrap().network = a.layer("sts").unwrap().network.clone();
         assert_eq!(back, a);
         assert_eq!(a.with_overlay("").unwrap(), a);
+        // The hand spread, there and back.
+        let spread = a.with_overlay("hand_spread = 15").unwrap();
+        assert_eq!(spread.hand_spread, 15);
+        assert_eq!(
+            a.overlay_to(&spread).as_deref().map(str::trim),
+            Some("hand_spread = 15")
+        );
+        let undo = spread.overlay_to(&a).unwrap();
+        assert_eq!(spread.with_overlay(&undo).unwrap(), a);
     }
 
     #[test]
@@ -185,6 +196,7 @@ mod tests {
                 "torso+online+mirror+cap2+d0.8+robust+lag5+hist",
                 "torso+online+mirror+cap2+d0.8+robust+lag5+hist+mw=0.5",
                 "torso+online+mirror+cap2+d0.8+robust+lag5+hist+speed+hands+ststride60",
+                "torso+speed+hands+spread15",
                 "sts5+ststride30",
                 "gng",
                 "sts1+zscore+ep12=3+epsts=2+sub2/1+lr0.2+nlr0.01+h0.2",
