@@ -129,6 +129,12 @@ fn spread(p: &Array2<f64>, w: usize) -> Array2<f64> {
     out
 }
 
+/// What the hierarchy's chosen candidate reads: torso-scaled joints, each joint's speed over 5 frames
+/// and both hands relative to the head.
+fn speeds_hands(p: &Array2<f64>) -> Array2<f64> {
+    join(&speeds(p, 5, 1.0), &head_hands(p), 39)
+}
+
 /// Torso-scaled joints plus each joint's speed over `lag` frames averaged over the last `w` frames
 /// (13 values: how much each joint has been moving lately).
 fn mean_speed(p: &Array2<f64>, lag: usize, w: usize) -> Array2<f64> {
@@ -260,7 +266,7 @@ fn main() -> anyhow::Result<()> {
         ("torso + hand spread 15 + mirror", |p| spread(p, 15), true),
         (
             "combo: speeds lag 5 + head-relative hands + mirror",
-            |p| join(&speeds(p, 5, 1.0), &head_hands(p), 39),
+            speeds_hands,
             true,
         ),
         (
@@ -270,35 +276,17 @@ fn main() -> anyhow::Result<()> {
         ),
         (
             "combo: speeds lag 5 + head-relative hands + hand spread 15 + mirror",
-            |p| {
-                join(
-                    &join(&speeds(p, 5, 1.0), &head_hands(p), 39),
-                    &spread(p, 15),
-                    39,
-                )
-            },
+            |p| join(&speeds_hands(p), &spread(p, 15), 39),
             true,
         ),
         (
             "combo: speeds lag 5 + head-relative hands + hand spread 31 + mirror",
-            |p| {
-                join(
-                    &join(&speeds(p, 5, 1.0), &head_hands(p), 39),
-                    &spread(p, 31),
-                    39,
-                )
-            },
+            |p| join(&speeds_hands(p), &spread(p, 31), 39),
             true,
         ),
         (
             "combo: speeds lag 5 + head-relative hands + mean speed 31 + mirror",
-            |p| {
-                join(
-                    &join(&speeds(p, 5, 1.0), &head_hands(p), 39),
-                    &mean_speed(p, 5, 31),
-                    39,
-                )
-            },
+            |p| join(&speeds_hands(p), &mean_speed(p, 5, 31), 39),
             true,
         ),
         ("torso + hand spread 31 + mirror", |p| spread(p, 31), true),

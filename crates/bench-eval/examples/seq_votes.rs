@@ -60,13 +60,7 @@ fn main() -> anyhow::Result<()> {
             .frames
             .iter()
             .filter_map(|f| f.node)
-            .map(|n| {
-                let h = labels.histogram(n);
-                let t: f64 = h.iter().sum();
-                h.iter()
-                    .map(|v| if t > 0.0 { v / t } else { 0.0 })
-                    .collect()
-            })
+            .map(|n| shared::normalised_histogram(labels, n))
             .collect();
         let mut votes = vec![vec![0.0; c]; names.len()];
         // Per frame the joints' mean displacement over 5 frames (0 for the first 5).

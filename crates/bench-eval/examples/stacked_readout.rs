@@ -8,13 +8,14 @@
 //!
 //! `SOM_DATASETS=... DATA=ui-prmd|cad60 [SPEC=...] cargo run --release -p bench-eval --example stacked_readout`
 
-use bench_eval::protocols::recognition::{cad60, prepare, Encoding};
 use bench_eval::protocols::recognition_probes::{logistic_rows, ALPHAS};
 use bench_eval::protocols::Context;
 use hierarchy::select::{candidate_sets, candidates, padded_for_warm_up, LabelledSequence};
 use hierarchy::{Hierarchy, TrainingSequence};
 use ndarray::Array2;
 use rayon::prelude::*;
+
+mod shared;
 
 /// What one held-out sequence gave: its subject, label and its frames' normalised top-BMU histograms.
 struct Held {
@@ -70,20 +71,12 @@ fn features(h: &Held, c: usize, segments: usize, log: bool) -> Vec<f64> {
 fn main() -> anyhow::Result<()> {
     let ctx = Context::exploration();
     let which = std::env::var("DATA").unwrap_or_else(|_| "ui-prmd".into());
-    let (classes, seqs, folds): (Vec<String>, Vec<LabelledSequence>, Vec<Vec<u32>>) =
-        if which == "cad60" {
-            let d = cad60(&ctx, Encoding::Joints)?;
-            let s = d.sequences.into_iter().filter(|s| s.subject != 4).collect();
-            (d.classes, s, vec![vec![1], vec![2], vec![3]])
-        } else {
-            let dir = ctx
-                .dataset_dir(datasets::DatasetId::UiPrmd)
-                .ok_or_else(|| anyhow::anyhow!("no ui-prmd/ under SOM_DATASETS"))?;
-            let ds = datasets::ui_prmd::load(&dir)?;
-            let (c, s) = prepare(&ds.sequences, Encoding::Joints, &|_| true)?;
-            let s = s.into_iter().filter(|s| s.subject < 8).collect();
-            (c, s, vec![vec![1, 4, 7], vec![2, 5], vec![3, 6]])
-        };
+    let (classes, seqs) = shared::training_sequences(&ctx, &which)?;
+    let folds: Vec<Vec<u32>> = if which == "cad60" {
+        vec![vec![1], vec![2], vec![3]]
+    } else {
+        vec![vec![1, 4, 7], vec![2, 5], vec![3, 6]]
+    };
     let spec =
         std::env::var("SPEC").unwrap_or_else(|_| hierarchy::select::DEFAULT_GRID[0].to_string());
     let cand = candidates(
@@ -117,13 +110,7 @@ fn main() -> anyhow::Result<()> {
                         .frames
                         .iter()
                         .filter_map(|f| f.node)
-                        .map(|n| {
-                            let h = labels.histogram(n);
-                            let t: f64 = h.iter().sum();
-                            h.iter()
-                                .map(|v| if t > 0.0 { v / t } else { 0.0 })
-                                .collect()
-                        })
+                        .map(|n| shared::normalised_histogram(labels, n))
                         .collect();
                     Ok(Held {
                         subject: s.subject,

@@ -6,6 +6,35 @@ use bench_eval::protocols::Context;
 use hierarchy::select::{candidate_sets, candidates, LabelledSequence, DEFAULT_GRID};
 use hierarchy::{Hierarchy, TrainingSequence};
 
+/// The class names and the training subjects' sequences of `which`: `cad60` (persons 1-3; person 4
+/// is the chapter split's test person) or UI-PRMD (subjects 1-7; 8-10 test), joints as the protocols
+/// encode them.
+pub fn training_sequences(
+    ctx: &Context,
+    which: &str,
+) -> anyhow::Result<(Vec<String>, Vec<LabelledSequence>)> {
+    if which == "cad60" {
+        let d = cad60(ctx, Encoding::Joints)?;
+        let s = d.sequences.into_iter().filter(|s| s.subject != 4).collect();
+        return Ok((d.classes, s));
+    }
+    let dir = ctx
+        .dataset_dir(datasets::DatasetId::UiPrmd)
+        .ok_or_else(|| anyhow::anyhow!("no ui-prmd/ under SOM_DATASETS"))?;
+    let ds = datasets::ui_prmd::load(&dir)?;
+    let (c, s) = prepare(&ds.sequences, Encoding::Joints, &|_| true)?;
+    Ok((c, s.into_iter().filter(|s| s.subject < 8).collect()))
+}
+
+/// A node's label histogram normalised to sum 1 (all zeros for a node without labels).
+pub fn normalised_histogram(labels: &hierarchy::LabelTable, node: usize) -> Vec<f64> {
+    let h = labels.histogram(node);
+    let t: f64 = h.iter().sum();
+    h.iter()
+        .map(|v| if t > 0.0 { v / t } else { 0.0 })
+        .collect()
+}
+
 /// One candidate trained on a validation split of the training subjects only.
 pub struct Trained {
     /// Class names.
@@ -24,22 +53,14 @@ pub struct Trained {
 pub fn trained_on_validation_split() -> anyhow::Result<Trained> {
     let ctx = Context::exploration();
     let which = std::env::var("DATA").unwrap_or_else(|_| "ui-prmd".into());
-    let (classes, seqs, val): (Vec<String>, Vec<LabelledSequence>, Vec<u32>) = if which == "cad60" {
-        let d = cad60(&ctx, Encoding::Joints)?;
-        let s: Vec<LabelledSequence> = d.sequences.into_iter().filter(|s| s.subject != 4).collect();
-        let v = match std::env::var("VAL") {
-            Ok(v) => v.parse()?,
-            Err(_) => 3,
-        };
-        (d.classes, s, vec![v])
+    let (classes, seqs) = training_sequences(&ctx, &which)?;
+    let val = if which == "cad60" {
+        match std::env::var("VAL") {
+            Ok(v) => vec![v.parse()?],
+            Err(_) => vec![3],
+        }
     } else {
-        let dir = ctx
-            .dataset_dir(datasets::DatasetId::UiPrmd)
-            .ok_or_else(|| anyhow::anyhow!("no ui-prmd/ under SOM_DATASETS"))?;
-        let ds = datasets::ui_prmd::load(&dir)?;
-        let (c, s) = prepare(&ds.sequences, Encoding::Joints, &|_| true)?;
-        let s: Vec<LabelledSequence> = s.into_iter().filter(|s| s.subject < 8).collect();
-        (c, s, vec![1, 4, 7])
+        vec![1, 4, 7]
     };
     let train: Vec<&LabelledSequence> = seqs.iter().filter(|s| !val.contains(&s.subject)).collect();
     let test: Vec<&LabelledSequence> = seqs.iter().filter(|s| val.contains(&s.subject)).collect();
