@@ -67,6 +67,11 @@ impl HandSpread {
         }
     }
 
+    /// The ring's capacity, in values (constant: pushing never grows it).
+    pub fn footprint(&self) -> usize {
+        self.ring.capacity() * SPREAD_FEATURES
+    }
+
     /// Forgets every frame (a new sequence).
     pub fn reset(&mut self) {
         self.seen = 0;

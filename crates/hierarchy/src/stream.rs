@@ -223,6 +223,10 @@ impl<'m> Stream<'m> {
             + self.readout.footprint()
             + self.near.capacity() * 2
             + self.top_blocks.as_ref().map_or(0, NodeBlocks::footprint)
+            + self
+                .spread
+                .as_ref()
+                .map_or(0, crate::scaling::HandSpread::footprint)
     }
 
     /// Pushes one frame's raw pose (the model's pose dimension, finite). Motion is computed inside from

@@ -1116,6 +1116,7 @@ fn the_hand_spread_is_appended_inside_the_model_and_streams_as_it_batches() {
     assert_eq!(model.layer("pose1").unwrap().input_dim(), 51);
     let back = Hierarchy::from_bytes(&model.to_bytes().unwrap()).unwrap();
     let mut stream = model.stream();
+    let footprint = stream.footprint();
     for (_, poses) in test.iter().take(2) {
         let batch = model.predict_sequence(poses.view()).unwrap();
         assert_eq!(back.predict_sequence(poses.view()).unwrap(), batch);
@@ -1126,6 +1127,7 @@ fn the_hand_spread_is_appended_inside_the_model_and_streams_as_it_batches() {
             assert_eq!(out.confidence, batch.frames[t].confidence, "frame {t}");
         }
     }
+    assert_eq!(stream.footprint(), footprint, "pushing grows no buffer");
     let err = train_on_first_columns(&config, 36);
     assert!(err.to_string().contains("head_relative_hands"), "{err}");
     config.head_relative_hands = false;
