@@ -10,8 +10,7 @@
 
 use bench_eval::protocols::recognition_probes::{logistic_rows, ALPHAS};
 use bench_eval::protocols::Context;
-use hierarchy::select::{candidate_sets, candidates, padded_for_warm_up, LabelledSequence};
-use hierarchy::{Hierarchy, TrainingSequence};
+use hierarchy::select::{padded_for_warm_up, train_candidate, LabelledSequence};
 use ndarray::Array2;
 use rayon::prelude::*;
 
@@ -77,15 +76,7 @@ fn main() -> anyhow::Result<()> {
     } else {
         vec![vec![1, 4, 7], vec![2, 5], vec![3, 6]]
     };
-    let spec =
-        std::env::var("SPEC").unwrap_or_else(|_| hierarchy::select::DEFAULT_GRID[0].to_string());
-    let cand = candidates(
-        &hierarchy::ArchitectureConfig::architecture_a(),
-        &[spec],
-        false,
-        7,
-    )?
-    .remove(0);
+    let cand = shared::spec_candidate()?;
     let c = classes.len();
     let held: Vec<Vec<Held>> = folds
         .par_iter()
@@ -94,12 +85,7 @@ fn main() -> anyhow::Result<()> {
                 seqs.iter().filter(|s| !f.contains(&s.subject)).collect();
             let te: Vec<&LabelledSequence> =
                 seqs.iter().filter(|s| f.contains(&s.subject)).collect();
-            let (tr, te) = candidate_sets(&cand, &tr, &te);
-            let ts: Vec<TrainingSequence> = tr
-                .iter()
-                .map(|s| TrainingSequence::labelled(s.poses.view(), s.label))
-                .collect();
-            let (model, _) = Hierarchy::train(&cand.config, &classes, &ts, &mut |_| {})?;
+            let (model, _, _) = train_candidate(&cand, &classes, &tr)?;
             let labels = model.labels();
             te.iter()
                 .map(|s| {

@@ -3,8 +3,10 @@
 
 use bench_eval::protocols::recognition::{cad60, prepare, Encoding};
 use bench_eval::protocols::Context;
-use hierarchy::select::{candidate_sets, candidates, LabelledSequence, DEFAULT_GRID};
-use hierarchy::{Hierarchy, TrainingSequence};
+use hierarchy::select::{
+    candidate_sets, candidates, train_candidate, Candidate, LabelledSequence, DEFAULT_GRID,
+};
+use hierarchy::Hierarchy;
 
 /// The class names and the training subjects' sequences of `which`: `cad60` (persons 1-3; person 4
 /// is the chapter split's test person) or UI-PRMD (subjects 1-7; 8-10 test), joints as the protocols
@@ -33,6 +35,19 @@ pub fn normalised_histogram(labels: &hierarchy::LabelTable, node: usize) -> Vec<
     h.iter()
         .map(|v| if t > 0.0 { v / t } else { 0.0 })
         .collect()
+}
+
+/// The candidate `SPEC` names (the variant language; the default grid's first), architecture A,
+/// seed 7.
+pub fn spec_candidate() -> anyhow::Result<Candidate> {
+    let spec = std::env::var("SPEC").unwrap_or_else(|_| DEFAULT_GRID[0].to_string());
+    Ok(candidates(
+        &hierarchy::ArchitectureConfig::architecture_a(),
+        &[spec],
+        false,
+        7,
+    )?
+    .remove(0))
 }
 
 /// One candidate trained on a validation split of the training subjects only.
@@ -64,20 +79,9 @@ pub fn trained_on_validation_split() -> anyhow::Result<Trained> {
     };
     let train: Vec<&LabelledSequence> = seqs.iter().filter(|s| !val.contains(&s.subject)).collect();
     let test: Vec<&LabelledSequence> = seqs.iter().filter(|s| val.contains(&s.subject)).collect();
-    let spec = std::env::var("SPEC").unwrap_or_else(|_| DEFAULT_GRID[0].to_string());
-    let cand = candidates(
-        &hierarchy::ArchitectureConfig::architecture_a(),
-        &[spec],
-        false,
-        7,
-    )?
-    .remove(0);
+    let cand = spec_candidate()?;
+    let (model, _, _) = train_candidate(&cand, &classes, &train)?;
     let (train, test) = candidate_sets(&cand, &train, &test);
-    let ts: Vec<TrainingSequence> = train
-        .iter()
-        .map(|s| TrainingSequence::labelled(s.poses.view(), s.label))
-        .collect();
-    let (model, _) = Hierarchy::train(&cand.config, &classes, &ts, &mut |_| {})?;
     Ok(Trained {
         classes,
         train,
