@@ -1,0 +1,140 @@
+//! Exploration (issue 10): is the hierarchy's error partly the variance of one training? The same
+//! candidate trained with several seeds (the shuffles and the initial nodes differ), each read alone and
+//! all of them together (a frame's label histogram summed over the models), on validation splits of the
+//! training subjects only. CAD-60: leave one of persons 1-3 out (person 4 never used); UI-PRMD: subjects
+//! 2, 3, 5, 6 train, 1, 4, 7 validate. Readout: the top BMU's normalised label histogram (k 1), summed
+//! over the last `W` frames (causal) for the frame's label, over every frame for the sequence's.
+//!
+//! `SOM_DATASETS=... DATA=cad60|ui-prmd [SPEC=...] [SEEDS=7,8,9] [W=61] cargo run --release -p bench-eval --example seed_ensemble`
+
+use bench_eval::protocols::Context;
+use hierarchy::metrics::ConfusionMatrix;
+use hierarchy::select::{candidates, padded_for_warm_up, train_candidate, LabelledSequence};
+
+mod shared;
+
+fn argmax(v: &[f64]) -> Option<u32> {
+    let mut best: Option<usize> = None;
+    for (i, &x) in v.iter().enumerate() {
+        if x > 0.0 && best.is_none_or(|b| x > v[b]) {
+            best = Some(i);
+        }
+    }
+    best.map(|b| b as u32)
+}
+
+fn main() -> anyhow::Result<()> {
+    let ctx = Context::exploration();
+    let which = std::env::var("DATA").unwrap_or_else(|_| "cad60".into());
+    let spec = std::env::var("SPEC").unwrap_or_else(|_| {
+        "torso+online+mirror+cap2+d0.8+robust+lag5+hist+speed+hands+ststride60".into()
+    });
+    let seeds: Vec<u64> = std::env::var("SEEDS")
+        .unwrap_or_else(|_| "7,8,9".into())
+        .split(',')
+        .map(|s| s.trim().parse())
+        .collect::<Result<_, _>>()?;
+    let w: usize = std::env::var("W")
+        .unwrap_or_else(|_| "61".into())
+        .parse()?;
+    let (classes, seqs) = shared::training_sequences(&ctx, &which)?;
+    let folds: Vec<Vec<u32>> = if which == "cad60" {
+        vec![vec![1], vec![2], vec![3]]
+    } else {
+        vec![vec![1, 4, 7]]
+    };
+    let c = classes.len();
+    let n = seeds.len();
+    // [model or ensemble] -> confusion, merged over the folds.
+    let mut frame: Vec<ConfusionMatrix> = (0..=n).map(|_| ConfusionMatrix::new(&classes)).collect();
+    let mut seq: Vec<ConfusionMatrix> = (0..=n).map(|_| ConfusionMatrix::new(&classes)).collect();
+    for f in &folds {
+        let train: Vec<&LabelledSequence> =
+            seqs.iter().filter(|s| !f.contains(&s.subject)).collect();
+        let test: Vec<&LabelledSequence> = seqs.iter().filter(|s| f.contains(&s.subject)).collect();
+        // Per model, per test sequence, per frame: the windowed histogram; and the sequence's sum.
+        let mut windowed: Vec<Vec<Vec<Vec<f64>>>> = Vec::new();
+        let mut summed: Vec<Vec<Vec<f64>>> = Vec::new();
+        for &seed in &seeds {
+            let cand = candidates(
+                &hierarchy::ArchitectureConfig::architecture_a(),
+                std::slice::from_ref(&spec),
+                false,
+                seed,
+            )?
+            .remove(0);
+            let (model, _, secs) = train_candidate(&cand, &classes, &train)?;
+            eprintln!("fold {f:?} seed {seed}: trained in {secs:.1} s");
+            let labels = model.labels();
+            let mut per_seq_w = Vec::new();
+            let mut per_seq_s = Vec::new();
+            for s in &test {
+                let padded = padded_for_warm_up(&model, s.poses.view());
+                let poses = padded.as_ref().map_or(s.poses.view(), |p| p.view());
+                let skip = poses.nrows() - s.poses.nrows();
+                let p = model.predict_sequence(poses)?;
+                let hs: Vec<Vec<f64>> = p.frames[skip..]
+                    .iter()
+                    .map(|fr| match fr.node {
+                        Some(node) => shared::normalised_histogram(labels, node),
+                        None => vec![0.0; c],
+                    })
+                    .collect();
+                let mut sum = vec![0.0; c];
+                let mut wins = Vec::with_capacity(hs.len());
+                for t in 0..hs.len() {
+                    let mut acc = vec![0.0; c];
+                    for h in &hs[t.saturating_sub(w - 1)..=t] {
+                        for k in 0..c {
+                            acc[k] += h[k];
+                        }
+                    }
+                    for k in 0..c {
+                        sum[k] += hs[t][k];
+                    }
+                    wins.push(acc);
+                }
+                per_seq_w.push(wins);
+                per_seq_s.push(sum);
+            }
+            windowed.push(per_seq_w);
+            summed.push(per_seq_s);
+        }
+        for (si, s) in test.iter().enumerate() {
+            let frames = windowed[0][si].len();
+            for t in 0..frames {
+                let mut ens = vec![0.0; c];
+                for m in 0..n {
+                    frame[m].add(s.label, argmax(&windowed[m][si][t]));
+                    for k in 0..c {
+                        ens[k] += windowed[m][si][t][k];
+                    }
+                }
+                frame[n].add(s.label, argmax(&ens));
+            }
+            let mut ens = vec![0.0; c];
+            for m in 0..n {
+                seq[m].add(s.label, argmax(&summed[m][si]));
+                for k in 0..c {
+                    ens[k] += summed[m][si][k];
+                }
+            }
+            seq[n].add(s.label, argmax(&ens));
+        }
+    }
+    println!("| model | F per frame (w {w}) | sequence accuracy |");
+    println!("| --- | --- | --- |");
+    for m in 0..=n {
+        let name = if m < n {
+            format!("seed {}", seeds[m])
+        } else {
+            format!("ensemble of {n}")
+        };
+        println!(
+            "| {name} | {:.1} | {:.1} |",
+            100.0 * frame[m].metrics().f_score,
+            100.0 * seq[m].metrics().accuracy
+        );
+    }
+    Ok(())
+}
