@@ -23,6 +23,8 @@ fn argmax(v: &[f64]) -> Option<u32> {
     best.map(|b| b as u32)
 }
 
+// The frames are indexed across the models (model m, sequence si, frame t).
+#[allow(clippy::needless_range_loop)]
 fn main() -> anyhow::Result<()> {
     let ctx = Context::exploration();
     let which = std::env::var("DATA").unwrap_or_else(|_| "cad60".into());
@@ -34,9 +36,7 @@ fn main() -> anyhow::Result<()> {
         .split(',')
         .map(|s| s.trim().parse())
         .collect::<Result<_, _>>()?;
-    let w: usize = std::env::var("W")
-        .unwrap_or_else(|_| "61".into())
-        .parse()?;
+    let w: usize = std::env::var("W").unwrap_or_else(|_| "61".into()).parse()?;
     let (classes, seqs) = shared::training_sequences(&ctx, &which)?;
     let folds: Vec<Vec<u32>> = if which == "cad60" {
         vec![vec![1], vec![2], vec![3]]

@@ -264,3 +264,87 @@ fn msr_action3d_runs_on_short_clips_and_skips_an_absent_action_set() {
     let as1 = index.lines().find(|l| l.contains("AS1")).unwrap();
     assert!(!as1.contains("skipped"), "{as1}");
 }
+
+/// UTKinect, when its folder is present, runs leave one subject out: one fold per subject, each with
+/// its own choice on its training subjects, the measures over the merged folds (every test sequence
+/// once), a row per fold in the results file and in the summary. The takes are synthetic
+/// (`features::synth`), written in a temporary folder in UTKinect's file formats (a joints file per
+/// take, the 10 actions one after another, frame ids of a 30 Hz video with every second id present).
+#[test]
+fn utkinect_runs_leave_one_subject_out_with_a_choice_in_each_fold() {
+    use features::synth::{generate_sequence, Action, SynthConfig};
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path().join("datasets");
+    let utk = root.join("utkinect");
+    std::fs::create_dir_all(utk.join("joints")).unwrap();
+    let config = SynthConfig {
+        layout: features::Layout::KinectV1,
+        frame_rate: 15.0,
+        seed: 5,
+        noise_std: 0.01,
+        dropout: 0.0,
+        ..SynthConfig::default()
+    };
+    let (subjects, takes) = (3, 1);
+    let mut labels = String::new();
+    for subject in 0..subjects {
+        for take in 0..takes {
+            let mut joints = String::new();
+            let mut id = 10u64;
+            labels.push_str(&format!("s{:02}_e{:02}\n", subject + 1, take + 1));
+            for (i, name) in datasets::utkinect::ACTIONS.iter().enumerate() {
+                let action = Action::ALL[i % Action::ALL.len()];
+                let s = generate_sequence(&config, subject, action, None, take).unwrap();
+                let p = s.skeleton.positions();
+                let start = id;
+                for t in 0..p.shape()[0] {
+                    joints.push_str(&id.to_string());
+                    for j in 0..p.shape()[1] {
+                        for c in 0..3 {
+                            joints.push_str(&format!(" {:.5}", p[[t, j, c]]));
+                        }
+                    }
+                    joints.push('\n');
+                    id += 2;
+                }
+                labels.push_str(&format!("{name}: {start} {}\n", id - 2));
+                id += 10;
+            }
+            let file = format!("joints_s{:02}_e{:02}.txt", subject + 1, take + 1);
+            std::fs::write(utk.join("joints").join(file), joints).unwrap();
+        }
+    }
+    std::fs::write(utk.join("actionLabel.txt"), labels).unwrap();
+    let out = dir.path().join("results");
+    run_ok(
+        bench_eval()
+            .args(["run", "utkinect", "--quick", "--out"])
+            .arg(&out)
+            .arg("--json")
+            .arg(dir.path().join("metrics.json"))
+            .env("SOM_DATASETS", &root),
+    );
+    let md = std::fs::read_to_string(out.join("utkinect.md")).unwrap();
+    assert!(md.contains("leave one subject out"), "{md}");
+    for subject in 1..=subjects {
+        assert!(
+            md.lines()
+                .any(|l| l.starts_with(&format!("| {subject} | 10 |"))),
+            "no fold row testing subject {subject} on its 10 sequences:\n{md}"
+        );
+    }
+    let metrics: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("metrics.json")).unwrap())
+            .unwrap();
+    let text = metrics.to_string();
+    assert_eq!(metrics["split"], "leave one subject out", "{text}");
+    let folds = metrics["folds"]
+        .as_array()
+        .unwrap_or_else(|| panic!("no folds in {text}"));
+    assert_eq!(folds.len(), subjects);
+    let tested: u64 = folds
+        .iter()
+        .map(|f| f["test_sequences"].as_u64().unwrap())
+        .sum();
+    assert_eq!(tested as usize, subjects * takes * 10);
+}

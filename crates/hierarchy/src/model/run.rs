@@ -154,6 +154,24 @@ impl Hierarchy {
             seconds: 0.0,
         };
         let top_index = order.len() - 1;
+        // A layer without the two inputs its initialisation needs fails before any layer trains (the
+        // rows a layer gets depend on the sequences' lengths only, so this is the error the training
+        // loop would reach, without training the layers below it first).
+        for (pos, &ci) in order.iter().enumerate() {
+            let (_, _, _, start) = resolved[pos];
+            let subsample = config.layers[ci].subsample.max(1);
+            let rows: usize = traces
+                .iter()
+                .map(|tr| tr.frames().saturating_sub(start).div_ceil(subsample))
+                .sum();
+            if rows < 2 {
+                return Err(DataError::TooFewInputs {
+                    layer: config.layers[ci].name.clone(),
+                    rows,
+                }
+                .into());
+            }
+        }
         for (pos, &ci) in order.iter().enumerate() {
             let layer_started = Instant::now();
             let lc = &config.layers[ci];

@@ -614,6 +614,39 @@ fn each_config_rule_has_its_error() {
     assert_eq!(ok.layers[0].window, 1);
 }
 
+/// A top layer whose window reaches back further than every training sequence is long gets no training
+/// input: the error names it and its row count, and comes before any layer trains (the layers below it
+/// would otherwise train for nothing; a model selection meets this on data sets of short clips).
+#[test]
+fn a_layer_without_training_inputs_fails_before_any_layer_trains() {
+    let names = vec!["a".to_string(), "b".to_string()];
+    let mut config = small(ArchitectureConfig::architecture_a());
+    let top = config.layers.len() - 1;
+    config.layers[top].stride = 60;
+    let data: Vec<Array2<f64>> = (0..200)
+        .map(|i| Array2::from_shape_fn((100, 4), |(t, j)| ((t * 7 + j * 3 + i) % 11) as f64))
+        .collect();
+    let seqs: Vec<TrainingSequence<'_>> = data
+        .iter()
+        .enumerate()
+        .map(|(i, d)| TrainingSequence::labelled(d.view(), (i % 2) as u32))
+        .collect();
+    let mut calls = 0;
+    let err = Hierarchy::train(&config, &names, &seqs, &mut |_| calls += 1).unwrap_err();
+    match err {
+        HierarchyError::Data(DataError::TooFewInputs { layer, rows }) => {
+            assert_eq!(layer, config.layers[top].name);
+            assert_eq!(rows, 0);
+        }
+        e => panic!("{e}"),
+    }
+    assert_eq!(calls, 0, "a layer trained before the error");
+    // Without the long window the same data trains, and the progress is reported.
+    config.layers[top].stride = 1;
+    Hierarchy::train(&config, &names, &seqs, &mut |_| calls += 1).unwrap();
+    assert!(calls > 0);
+}
+
 #[test]
 fn bad_data_and_bad_files_are_errors_not_panics() {
     let names = vec!["a".to_string(), "b".to_string()];

@@ -30,9 +30,11 @@
 //!   ([`READOUT_NEIGHBOURS`]; k > 1 only over a top without temporal context) by a causal window of w
 //!   frames' summed histograms ([`FRAME_WINDOWS`]), in the same folds (the readout needs no retraining,
 //!   [`hierarchy::Hierarchy::predict_sequence_readouts`]); the choice is the best (candidate, readout)
-//!   pair. The cross-subject protocols (UI-PRMD, MSR, UTKinect) keep the preset layers and choose only the
-//!   readout, by leave-one-training-subject-out. The readout grid, its scores and the choice are in the
-//!   results files; the chapter's readout is k = w = 1, always in the grid.
+//!   pair. The cross-subject protocols choose from the same grid on their training subjects (at most 3
+//!   folds of them, by successive halving): UI-PRMD and MSR Action3D on their fixed splits, UTKinect by
+//!   leave one subject out with a choice of its own in each fold (`leave_one_subject_out`). The readout
+//!   grid, its scores and the choice are in the results files; the chapter's readout is k = w = 1,
+//!   always in the grid.
 //! - Folds and candidates train in parallel on rayon's pool (`RAYON_NUM_THREADS`, default one thread a
 //!   core); training is deterministic, so this changes only the wall time.
 //! - Training cost: layers see every `subsample`-th frame of their input (CAD-60 is 80,770 frames at

@@ -2,6 +2,7 @@
 
 use super::*;
 use crate::protocols::recognition_probes::errors_line;
+use hierarchy::metrics::ConfusionMatrix;
 
 /// The words of `cad60-gwr-vs-gng` (prose/cad60-gwr-vs-gng.toml).
 pub const GWR_GNG_PROSE: &str = include_str!("../prose/cad60-gwr-vs-gng.toml");
@@ -275,6 +276,115 @@ pub fn run_gwr_vs_gng(ctx: &Context) -> Result<Outcome> {
 /// subjects: 3 folds instead of 7).
 const SELECTION_FOLDS: usize = 3;
 
+/// A split the selection cannot run on is a clear error, not a confusing one from deep inside it.
+fn check_split(id: &str, train: &[&LabelledSequence], test: &[&LabelledSequence]) -> Result<()> {
+    let train_classes: std::collections::BTreeSet<u32> = train.iter().map(|s| s.label).collect();
+    if train_classes.len() < 2 || test.is_empty() || subjects(train).len() < 2 {
+        anyhow::bail!(
+            "{id}: the split has {} training sequences of {} subjects and {} classes, and {} test \
+             sequences; it needs at least 2 training subjects, 2 classes and 1 test sequence",
+            train.len(),
+            subjects(train).len(),
+            train_classes.len(),
+            test.len()
+        );
+    }
+    Ok(())
+}
+
+/// Per architecture (A, B) the candidates of a cross-subject protocol: the default grid of the CAD-60
+/// selection, each with its readouts (quick: the preset as it ran before, layer 1 on every 2nd frame,
+/// alone). (The preset ran beside the grid until session 16; on UI-PRMD it was far from the better half
+/// of the first fold, where halving stopped it, so leaving it out saves its training and changes no
+/// choice.)
+fn architecture_grids(ctx: &Context) -> Result<Vec<(&'static str, Vec<Candidate>)>> {
+    let mut grids = Vec::new();
+    for (arch, base) in [("A", base_a(ctx)), ("B", base_b(ctx))] {
+        let cands = if ctx.quick {
+            let mut config = with_subsample(&base, 2, 1);
+            config.seed = ctx.seed;
+            vec![Candidate {
+                name: format!("preset {arch}"),
+                readouts: readout_grid(&config, ctx.quick),
+                config,
+                mirror: false,
+            }]
+        } else {
+            grid(&base, false, ctx.seed)?
+        };
+        grids.push((arch, cands));
+    }
+    Ok(grids)
+}
+
+/// What one split of a cross-subject protocol measured.
+struct SplitRun {
+    /// Per architecture, its choice on the training subjects.
+    selections: Vec<hierarchy::select::Selection>,
+    /// Per architecture, the chosen candidate with its readout and sequence vote.
+    chosen: Vec<Candidate>,
+    /// Per architecture, the chosen candidate trained on every training subject and tested.
+    finals: Vec<hierarchy::select::Evaluation>,
+    /// The two baselines on the same split.
+    baselines: crate::protocols::recognition_probes::Baselines,
+}
+
+/// One split: each architecture's candidates chosen on the training subjects only (at most
+/// [`SELECTION_FOLDS`] folds of them; the test subjects never take part), by successive halving with both
+/// architectures' trainings in one pool (no core waits for A's last fold; only the better half of the
+/// candidates on the first fold go on), then the chosen ones trained on every training subject and
+/// tested, the baselines beside them.
+fn run_split(
+    ctx: &Context,
+    grids: &[(&'static str, Vec<Candidate>)],
+    classes: &[String],
+    train: &[&LabelledSequence],
+    test: &[&LabelledSequence],
+) -> Result<SplitRun> {
+    let selections = select_many(
+        ctx,
+        &grids
+            .iter()
+            .map(|(arch, c)| (*arch, c.as_slice()))
+            .collect::<Vec<_>>(),
+        classes,
+        train,
+        SELECTION_FOLDS,
+        Schedule::Halving,
+    )?;
+    let chosen: Vec<Candidate> = grids
+        .iter()
+        .zip(&selections)
+        .map(|((_, cands), s)| s.chosen(cands))
+        .collect();
+    // The chosen candidates as validated (with their mirrored training copies when they ask for them),
+    // both architectures at once, and beside them the baselines (a core would otherwise wait for A).
+    ctx.stage(
+        format!(
+            "the chosen architectures trained and tested, and the baselines (frame 5-NN over {} \
+             training sequences, the sequence logistic regression)",
+            train.len()
+        ),
+        chosen.len() + 2,
+    );
+    let (finals, baselines) = rayon::join(
+        || {
+            try_parallel_map(&chosen, &|c: &Candidate| {
+                let e = evaluate_candidate(c, classes, train, test);
+                ctx.advance();
+                Ok(e?)
+            })
+        },
+        || crate::protocols::recognition_probes::compute_baselines(ctx, classes, train, test),
+    );
+    Ok(SplitRun {
+        selections,
+        chosen,
+        finals: finals?,
+        baselines: baselines?,
+    })
+}
+
 /// A cross-subject protocol on a loaded skeleton data set (UI-PRMD, MSR, UTKinect), architectures A and B.
 pub(super) fn cross_subject(
     ctx: &Context,
@@ -297,93 +407,19 @@ pub(super) fn cross_subject(
         .copied()
         .filter(|s| test_subjects(s.subject))
         .collect();
-    // A split the selection cannot run on is a clear error, not a confusing one from deep inside it.
-    let train_classes: std::collections::BTreeSet<u32> = train.iter().map(|s| s.label).collect();
-    if train_classes.len() < 2 || test.is_empty() || subjects(&train).len() < 2 {
-        anyhow::bail!(
-            "{id}: the split has {} training sequences of {} subjects and {} classes, and {} test \
-             sequences; it needs at least 2 training subjects, 2 classes and 1 test sequence",
-            train.len(),
-            subjects(&train).len(),
-            train_classes.len(),
-            test.len()
-        );
-    }
+    check_split(id, &train, &test)?;
     let mut rows = Vec::new();
     let mut metrics = Vec::new();
     let mut table = Vec::new();
     let persons = subjects(&train);
     let mut readout_text = String::new();
-    // Per architecture the candidates: the default grid of the CAD-60 selection, each with its readouts
-    // (quick: the preset as it ran before, layer 1 on every 2nd frame, alone); chosen in at most
-    // SELECTION_FOLDS folds of the training subjects. The test subjects never take part. (The preset
-    // ran beside the grid until session 16; on UI-PRMD it was far from the better half of the first
-    // fold, where halving stopped it, so leaving it out saves its training and changes no choice.)
-    let mut grids = Vec::new();
-    for (arch, base) in [("A", base_a(ctx)), ("B", base_b(ctx))] {
-        let cands = if ctx.quick {
-            let mut config = with_subsample(&base, 2, 1);
-            config.seed = ctx.seed;
-            vec![Candidate {
-                name: format!("preset {arch}"),
-                readouts: readout_grid(&config, ctx.quick),
-                config,
-                mirror: false,
-            }]
-        } else {
-            grid(&base, false, ctx.seed)?
-        };
-        grids.push((arch, cands));
-    }
-    // Both architectures' selections share one pool of trainings (no core waits for A's last fold), by
-    // successive halving, as the CAD-60 protocols choose: only the better half of the candidates on the
-    // first fold go on (with four candidates an architecture it saves a third of the trainings, and the
-    // eight first-fold trainings fill both cores).
-    let selections = select_many(
-        ctx,
-        &grids
-            .iter()
-            .map(|(arch, c)| (*arch, c.as_slice()))
-            .collect::<Vec<_>>(),
-        &data.classes,
-        &train,
-        SELECTION_FOLDS,
-        Schedule::Halving,
-    )?;
-    let chosen: Vec<Candidate> = grids
-        .iter()
-        .zip(&selections)
-        .map(|((_, cands), s)| s.chosen(cands))
-        .collect();
-    // The chosen candidates as validated (with their mirrored training copies when they ask for them),
-    // both architectures at once, and beside them the baselines (a core would otherwise wait for A).
-    ctx.stage(
-        format!(
-            "the chosen architectures trained and tested, and the baselines (frame 5-NN over {} \
-             training sequences, the sequence logistic regression)",
-            train.len()
-        ),
-        chosen.len() + 2,
-    );
-    let (finals, baselines) = rayon::join(
-        || {
-            try_parallel_map(&chosen, &|c: &Candidate| {
-                let e = evaluate_candidate(c, &data.classes, &train, &test);
-                ctx.advance();
-                Ok(e?)
-            })
-        },
-        || {
-            crate::protocols::recognition_probes::compute_baselines(
-                ctx,
-                &data.classes,
-                &train,
-                &test,
-            )
-        },
-    );
-    let finals = finals?;
-    let baselines = baselines?;
+    let grids = architecture_grids(ctx)?;
+    let SplitRun {
+        selections,
+        chosen,
+        finals,
+        baselines,
+    } = run_split(ctx, &grids, &data.classes, &train, &test)?;
     let mut errors = String::new();
     for ((arch, _), e) in grids.iter().zip(&finals) {
         errors.push_str(&prose.text(
@@ -682,15 +718,254 @@ pub fn run_utkinect(ctx: &Context) -> Result<Outcome> {
         real: true,
         notes: vec![],
     };
-    // The common cross-subject split (subjects 1-5 train) keeps the run short; see the module docs.
-    cross_subject(
-        ctx,
-        id,
-        UTK_TITLE,
-        data,
-        &|s| s > 5,
-        &prose.text("utk_split", &[])?,
-    )
+    leave_one_subject_out(ctx, id, UTK_TITLE, data, &prose.text("utk_split", &[])?)
+}
+
+/// A cross-subject protocol by leave one subject out, architectures A and B: each subject tests once and
+/// the others train; in each fold both architectures choose their parameters on that fold's training
+/// subjects only ([`run_split`]: the test subject never takes part in its own fold's choice), so the
+/// choices may differ from fold to fold. The measures are over the merged folds (every test sequence and
+/// frame once); the table per fold says what each chose and scored.
+pub(super) fn leave_one_subject_out(
+    ctx: &Context,
+    id: &str,
+    title: &str,
+    data: Data,
+    extra: &str,
+) -> Result<Outcome> {
+    let prose = cross_subject_prose()?;
+    let encoding = Encoding::Joints;
+    let all: Vec<&LabelledSequence> = data.sequences.iter().collect();
+    let persons = subjects(&all);
+    if persons.len() < 3 {
+        anyhow::bail!(
+            "{id}: leave one subject out needs at least 3 subjects (2 to train and choose on, 1 to \
+             test), and the data has {}",
+            persons.len()
+        );
+    }
+    let grids = architecture_grids(ctx)?;
+    let classes = &data.classes;
+    let merged = || ConfusionMatrix::new(classes);
+    let mut frame: Vec<ConfusionMatrix> = grids.iter().map(|_| merged()).collect();
+    let mut sequence: Vec<ConfusionMatrix> = grids.iter().map(|_| merged()).collect();
+    let (mut knn_frame, mut knn_sequence, mut linear) = (merged(), merged(), merged());
+    let mut fold_rows = Vec::new();
+    let mut choices = String::new();
+    let mut fold_json = Vec::new();
+    let mut alphas = Vec::new();
+    let mut train_seconds = vec![0.0; grids.len()];
+    // The folds run side by side (each fold's own work is parallel too, but not enough to fill the
+    // cores); training is deterministic, so this changes only the wall time.
+    let fold_runs = try_parallel_map(&persons, &|&subject: &u32| {
+        let train: Vec<&LabelledSequence> = all
+            .iter()
+            .copied()
+            .filter(|s| s.subject != subject)
+            .collect();
+        let test: Vec<&LabelledSequence> = all
+            .iter()
+            .copied()
+            .filter(|s| s.subject == subject)
+            .collect();
+        check_split(id, &train, &test)?;
+        ctx.say(format!(
+            "{id}: the fold that tests subject {subject} ({} training sequences, {} test) starts",
+            train.len(),
+            test.len()
+        ));
+        run_split(ctx, &grids, classes, &train, &test)
+    })?;
+    for (&subject, run) in persons.iter().zip(&fold_runs) {
+        let test_len = all.iter().filter(|s| s.subject == subject).count();
+        let mut row = vec![subject.to_string(), test_len.to_string()];
+        let mut fold_archs = Vec::new();
+        for (a, ((((arch, cands), selection), chosen), e)) in grids
+            .iter()
+            .zip(&run.selections)
+            .zip(&run.chosen)
+            .zip(&run.finals)
+            .enumerate()
+        {
+            frame[a].merge(&e.confusion);
+            sequence[a].merge(&e.sequence_confusion);
+            train_seconds[a] += e.train_seconds;
+            let readout = format!(
+                "{}, k {}, w {}",
+                cands[selection.candidate].name,
+                chosen.config.readout_neighbours,
+                chosen.config.frame_window
+            );
+            row.push(readout.clone());
+            row.push(pct(e.confusion.metrics().f_score));
+            row.push(pct(e.sequence_confusion.metrics().accuracy));
+            choices.push_str(&prose.text(
+                "loso_choice",
+                &[
+                    ("subject", subject.to_string()),
+                    ("arch", arch.to_string()),
+                    ("choice", readout),
+                    ("validation", pct(selection.chosen_scores(cands).f_frame)),
+                ],
+            )?);
+            fold_archs.push(json!({"architecture": arch,
+                "chosen_candidate": cands[selection.candidate].name,
+                "readout": {"readout_neighbours": chosen.config.readout_neighbours,
+                    "frame_window": chosen.config.frame_window},
+                "per_decision": metrics_json(&e.confusion.metrics()),
+                "per_sequence": metrics_json(&e.sequence_confusion.metrics()),
+                "validation": selection.to_json(cands)}));
+        }
+        let b = &run.baselines;
+        knn_frame.merge(&b.frame_confusion);
+        knn_sequence.merge(&b.sequence_confusion);
+        linear.merge(&b.linear_confusion);
+        alphas.push(b.alpha);
+        row.push(pct(b.frame.f_score));
+        row.push(pct(b.sequence.accuracy));
+        row.push(pct(b.linear.accuracy));
+        fold_rows.push(row);
+        fold_json.push(json!({"subject": subject, "test_sequences": test_len,
+            "architectures": fold_archs,
+            "baselines": {"frame_knn": {"per_frame_f": b.frame.f_score,
+                "per_sequence_accuracy": b.sequence.accuracy},
+                "sequence_logistic": {"alpha": b.alpha, "validation_accuracy": b.scores,
+                "per_sequence_accuracy": b.linear.accuracy}}}));
+    }
+    let mut table = Vec::new();
+    let mut rows = Vec::new();
+    let mut results = Vec::new();
+    let mut errors = String::new();
+    for (a, (arch, _)) in grids.iter().enumerate() {
+        let m = frame[a].metrics();
+        let sm = sequence[a].metrics();
+        ctx.say(format!("{id} {arch}: F {:.3}", m.f_score));
+        table.push(vec![
+            prose.text("loso_arch", &[("arch", arch.to_string())])?,
+            pct(m.precision_macro),
+            pct(m.recall_macro),
+            pct(m.f_score),
+            pct(sm.accuracy),
+            format!("{:.1}", train_seconds[a]),
+        ]);
+        rows.push(shared_summary_row(
+            &prose,
+            id,
+            "architecture",
+            &[
+                ("arch", arch.to_string()),
+                ("f", pct(m.f_score)),
+                ("accuracy", pct(sm.accuracy)),
+                ("data", data.source.clone()),
+            ],
+        )?);
+        results.push(
+            json!({"architecture": arch, "per_decision": metrics_json(&m),
+            "per_sequence": metrics_json(&sm)}),
+        );
+        errors.push_str(&prose.text(
+            "error_line",
+            &[
+                ("who", format!("architecture {arch}")),
+                ("errors", errors_line(&sequence[a])),
+            ],
+        )?);
+    }
+    for (who, c) in [("error_knn", &knn_sequence), ("error_linear", &linear)] {
+        errors.push_str(&prose.text(
+            "error_line",
+            &[("who", prose.text(who, &[])?), ("errors", errors_line(c))],
+        )?);
+    }
+    let (km, ksm, lm) = (
+        knn_frame.metrics(),
+        knn_sequence.metrics(),
+        linear.metrics(),
+    );
+    let probes = crate::protocols::recognition_probes::PROSE;
+    let probes = Prose::parse(probes, "prose/recognition-probes.toml")?;
+    table.push(vec![
+        probes.text(
+            "baseline_knn",
+            &[("k", crate::protocols::recognition_probes::K.to_string())],
+        )?,
+        pct(km.precision_macro),
+        pct(km.recall_macro),
+        pct(km.f_score),
+        pct(ksm.accuracy),
+        String::new(),
+    ]);
+    table.push(vec![
+        probes.text("baseline_logistic", &[])?,
+        String::new(),
+        String::new(),
+        String::new(),
+        pct(lm.accuracy),
+        String::new(),
+    ]);
+    let table = markdown_table(
+        &[
+            "architecture",
+            "precision",
+            "recall",
+            "F",
+            "sequence accuracy",
+            "train s",
+        ],
+        &table,
+    );
+    let mut fold_header = vec!["subject left out".to_string(), "test sequences".to_string()];
+    for (arch, _) in &grids {
+        fold_header.push(format!("{arch}: chosen, readout"));
+        fold_header.push(format!("{arch}: F per frame"));
+        fold_header.push(format!("{arch}: sequence accuracy"));
+    }
+    fold_header.extend(
+        [
+            "5-NN F per frame",
+            "5-NN sequence accuracy",
+            "logistic sequence accuracy",
+        ]
+        .map(String::from),
+    );
+    let fold_header: Vec<&str> = fold_header.iter().map(String::as_str).collect();
+    let text = prose.text(
+        "loso_report",
+        &[
+            ("header", header(ctx, id, title, &data, encoding)?),
+            ("split", extra.to_string()),
+            ("table", table),
+            (
+                "alphas",
+                format!("{:?}", crate::protocols::recognition_probes::ALPHAS),
+            ),
+            (
+                "chosen_alphas",
+                alphas
+                    .iter()
+                    .map(|a| a.to_string())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            ),
+            ("folds", markdown_table(&fold_header, &fold_rows)),
+            ("errors", errors),
+            ("persons", persons.len().to_string()),
+            ("inner", SELECTION_FOLDS.to_string()),
+            ("choices", choices),
+        ],
+    )?;
+    let md = write(ctx, &format!("{id}.md"), &text)?;
+    Ok(Outcome {
+        rows,
+        files: vec![md],
+        metrics: json!({"protocol": id, "data": data.source, "real_data": data.real,
+            "seed": ctx.seed, "split": "leave one subject out", "results": results,
+            "baselines": {"frame_knn": {"per_frame_f": km.f_score,
+                "per_frame_precision": km.precision_macro, "per_frame_recall": km.recall_macro,
+                "per_sequence_accuracy": ksm.accuracy},
+                "sequence_logistic": {"alphas": alphas, "per_sequence_accuracy": lm.accuracy}},
+            "folds": fold_json}),
+    })
 }
 
 #[cfg(test)]

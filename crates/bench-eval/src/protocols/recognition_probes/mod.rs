@@ -320,6 +320,8 @@ pub struct Baselines {
     pub sequence_confusion: ConfusionMatrix,
     /// The logistic regression's confusion.
     pub linear_confusion: ConfusionMatrix,
+    /// Frame k-NN, per frame: the confusion (to merge folds).
+    pub frame_confusion: ConfusionMatrix,
 }
 
 /// The off-diagonal cells of `c`, most first (ties in class order): "truth -> predicted xN", joined by
@@ -394,6 +396,7 @@ pub fn compute_baselines(
         scores,
         sequence_confusion: seq,
         linear_confusion: lin,
+        frame_confusion: frame,
     })
 }
 
@@ -485,6 +488,7 @@ mod tests {
             scores: vec![0.5; 4],
             sequence_confusion: c.clone(),
             linear_confusion: c.clone(),
+            frame_confusion: c.clone(),
         };
         assert_eq!(errors_line(&c), "b -> a x1");
         let mut d = ConfusionMatrix::new(&classes);
