@@ -882,27 +882,10 @@ pub(super) fn leave_one_subject_out(
         knn_sequence.metrics(),
         linear.metrics(),
     );
-    let probes = crate::protocols::recognition_probes::PROSE;
-    let probes = Prose::parse(probes, "prose/recognition-probes.toml")?;
-    table.push(vec![
-        probes.text(
-            "baseline_knn",
-            &[("k", crate::protocols::recognition_probes::K.to_string())],
-        )?,
-        pct(km.precision_macro),
-        pct(km.recall_macro),
-        pct(km.f_score),
-        pct(ksm.accuracy),
-        String::new(),
-    ]);
-    table.push(vec![
-        probes.text("baseline_logistic", &[])?,
-        String::new(),
-        String::new(),
-        String::new(),
-        pct(lm.accuracy),
-        String::new(),
-    ]);
+    for mut row in crate::protocols::recognition_probes::baseline_table_rows(&km, &ksm, &lm)? {
+        row.push(String::new());
+        table.push(row);
+    }
     let table = markdown_table(
         &[
             "architecture",

@@ -407,28 +407,39 @@ fn prose() -> Result<Prose> {
     Prose::parse(PROSE, "prose/recognition-probes.toml")
 }
 
-/// The two baselines as rows of a results table (name, per-frame P, R, F, per-sequence accuracy), a
-/// note on the logistic regression's choice, and their JSON.
-pub fn report_baselines(b: &Baselines) -> Result<(Vec<Vec<String>>, String, serde_json::Value)> {
+/// The two baselines' rows of a results table (name, per-frame P, R, F, per-sequence accuracy): the
+/// frame k-NN per frame (`frame`) and per sequence (`sequence`), the logistic regression (`linear`).
+pub fn baseline_table_rows(
+    frame: &Metrics,
+    sequence: &Metrics,
+    linear: &Metrics,
+) -> Result<Vec<Vec<String>>> {
     let prose = prose()?;
-    let (fm, sm, lm) = (&b.frame, &b.sequence, &b.linear);
-    let (alpha, scores) = (b.alpha, &b.scores);
-    let rows = vec![
+    Ok(vec![
         vec![
             prose.text("baseline_knn", &[("k", K.to_string())])?,
-            pct(fm.precision_macro),
-            pct(fm.recall_macro),
-            pct(fm.f_score),
-            pct(sm.accuracy),
+            pct(frame.precision_macro),
+            pct(frame.recall_macro),
+            pct(frame.f_score),
+            pct(sequence.accuracy),
         ],
         vec![
             prose.text("baseline_logistic", &[])?,
             String::new(),
             String::new(),
             String::new(),
-            pct(lm.accuracy),
+            pct(linear.accuracy),
         ],
-    ];
+    ])
+}
+
+/// The two baselines as rows of a results table (name, per-frame P, R, F, per-sequence accuracy), a
+/// note on the logistic regression's choice, and their JSON.
+pub fn report_baselines(b: &Baselines) -> Result<(Vec<Vec<String>>, String, serde_json::Value)> {
+    let prose = prose()?;
+    let (fm, sm, lm) = (&b.frame, &b.sequence, &b.linear);
+    let (alpha, scores) = (b.alpha, &b.scores);
+    let rows = baseline_table_rows(fm, sm, lm)?;
     let note = prose.text(
         "baseline_note",
         &[
