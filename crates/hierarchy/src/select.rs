@@ -905,10 +905,17 @@ pub fn longest_first<J: Sync, T: Send>(
 /// the face for a phone call, raised and lowered again for drinking) is told apart by what the body did
 /// seconds before. On CAD-60's training persons the 123-frame span gained 3.7 points of F per frame
 /// (`docs/notes/long-context.md`); a data set of short clips keeps the short span by its own validation.
+/// Round 10 (session 19): every rung's distance thresholds at 0.4 of the preset's instead of 0.8
+/// (`d0.4`: finer quantisation at the same node caps, and no slower). On the training subjects only:
+/// CAD-60 (leave one of persons 1-3 out, the `ststride60` rung) validation F per frame 81.8 -> 82.9 and
+/// sequence accuracy 91.4 -> 93.6; UI-PRMD (subjects 2, 3, 5, 6 train, 1, 4, 7 validate, the first
+/// rung) 89.0 -> 90.0 and 92.7 -> 92.8, its training 37 -> 32 s. Doubling the caps as well (`cap4`) gave
+/// CAD-60 another point (83.9) but UI-PRMD 90.2 / 92.2 for 1.7 times the training
+/// (`docs/notes/seeds-and-capacity.md`).
 pub const DEFAULT_GRID: &[&str] = &[
-    "torso+online+mirror+cap2+d0.8+robust+lag5+hist+speed+hands",
-    "torso+online+mirror+cap2+d0.8+robust+lag5+hist+speed+hands+ststride10",
-    "torso+online+mirror+cap2+d0.8+robust+lag5+hist+speed+hands+ststride60",
+    "torso+online+mirror+cap2+d0.4+robust+lag5+hist+speed+hands",
+    "torso+online+mirror+cap2+d0.4+robust+lag5+hist+speed+hands+ststride10",
+    "torso+online+mirror+cap2+d0.4+robust+lag5+hist+speed+hands+ststride60",
 ];
 
 /// The candidates of a grid for architecture A (or B): the preset `base` (layer 1 trained on every 4th
