@@ -26,6 +26,18 @@ fn variants() -> Vec<(Action, Option<Mistake>)> {
     v
 }
 
+/// Clips at 15 Hz with 1 cm of sensor noise, in `layout`.
+fn clips(layout: features::Layout, seed: u64) -> SynthConfig {
+    SynthConfig {
+        layout,
+        frame_rate: 15.0,
+        seed,
+        noise_std: 0.01,
+        dropout: 0.0,
+        ..SynthConfig::default()
+    }
+}
+
 fn main() -> anyhow::Result<()> {
     let out = PathBuf::from(std::env::var("OUT").unwrap_or_else(|_| "/tmp/copies".into()));
     let variants = variants();
@@ -33,14 +45,7 @@ fn main() -> anyhow::Result<()> {
     std::fs::create_dir_all(&msr)?;
     for id in 1..=20usize {
         let (action, mistake) = variants[(id - 1) % variants.len()];
-        let config = SynthConfig {
-            layout: features::Layout::MsrAction3d,
-            frame_rate: 15.0,
-            seed: 1000 + id as u64,
-            noise_std: 0.01,
-            dropout: 0.0,
-            ..SynthConfig::default()
-        };
+        let config = clips(features::Layout::MsrAction3d, 1000 + id as u64);
         for subject in 0..10 {
             for take in 0..3 {
                 let s = generate_sequence(&config, subject, action, mistake, take)?;
@@ -72,14 +77,7 @@ fn main() -> anyhow::Result<()> {
             writeln!(labels, "s{:02}_e{:02}", subject + 1, take + 1)?;
             for (i, name) in names.iter().enumerate() {
                 let (action, mistake) = variants[i % variants.len()];
-                let config = SynthConfig {
-                    layout: features::Layout::KinectV1,
-                    frame_rate: 15.0,
-                    seed: 2000 + i as u64,
-                    noise_std: 0.01,
-                    dropout: 0.0,
-                    ..SynthConfig::default()
-                };
+                let config = clips(features::Layout::KinectV1, 2000 + i as u64);
                 let s = generate_sequence(&config, subject, action, mistake, take)?;
                 let p = s.skeleton.positions();
                 let start = frame_id;

@@ -69,16 +69,7 @@ pub fn run_gwr_vs_gng(ctx: &Context) -> Result<Outcome> {
         }
         let all: Vec<&LabelledSequence> = data.sequences.iter().collect();
         let test_subject = *subjects(&all).last().unwrap_or(&4);
-        let train: Vec<&LabelledSequence> = all
-            .iter()
-            .copied()
-            .filter(|s| s.subject != test_subject)
-            .collect();
-        let test: Vec<&LabelledSequence> = all
-            .iter()
-            .copied()
-            .filter(|s| s.subject == test_subject)
-            .collect();
+        let (train, test) = split_by(&all, |s| s == test_subject);
         let mut base = with_subsample(&base_a(ctx), 4, 2);
         base.seed = ctx.seed;
         // Each network's growth parameter chosen by leave-one-training-person-out (issue 10, section 4):
@@ -276,6 +267,14 @@ pub fn run_gwr_vs_gng(ctx: &Context) -> Result<Outcome> {
 /// subjects: 3 folds instead of 7).
 const SELECTION_FOLDS: usize = 3;
 
+/// The sequences of `all` whose subject `is_test` says tests, and the others (train, test).
+fn split_by<'a>(
+    all: &[&'a LabelledSequence],
+    is_test: impl Fn(u32) -> bool,
+) -> (Vec<&'a LabelledSequence>, Vec<&'a LabelledSequence>) {
+    all.iter().copied().partition(|s| !is_test(s.subject))
+}
+
 /// A split the selection cannot run on is a clear error, not a confusing one from deep inside it.
 fn check_split(id: &str, train: &[&LabelledSequence], test: &[&LabelledSequence]) -> Result<()> {
     let train_classes: std::collections::BTreeSet<u32> = train.iter().map(|s| s.label).collect();
@@ -385,6 +384,87 @@ fn run_split(
     })
 }
 
+/// One architecture's row of a cross-subject results table (`name`; per decision P, R, F; sequence
+/// accuracy; training seconds) and its summary row, said on the console too.
+fn architecture_rows(
+    ctx: &Context,
+    prose: &Prose,
+    id: &str,
+    (arch, name): (&str, String),
+    (m, sm): (&Metrics, &Metrics),
+    train_seconds: f64,
+    source: &str,
+) -> Result<(Vec<String>, SummaryRow)> {
+    ctx.say(format!("{id} {arch}: F {:.3}", m.f_score));
+    let row = vec![
+        name,
+        pct(m.precision_macro),
+        pct(m.recall_macro),
+        pct(m.f_score),
+        pct(sm.accuracy),
+        format!("{train_seconds:.1}"),
+    ];
+    let summary = shared_summary_row(
+        prose,
+        id,
+        "architecture",
+        &[
+            ("arch", arch.to_string()),
+            ("f", pct(m.f_score)),
+            ("accuracy", pct(sm.accuracy)),
+            ("data", source.to_string()),
+        ],
+    )?;
+    Ok((row, summary))
+}
+
+/// The list of the sequences each got wrong: each architecture's (by its sequence confusion), then the
+/// frame k-NN's majority and the logistic regression's.
+fn error_lines(
+    prose: &Prose,
+    archs: &[(&str, &ConfusionMatrix)],
+    knn: &ConfusionMatrix,
+    linear: &ConfusionMatrix,
+) -> Result<String> {
+    let mut out = String::new();
+    for (arch, c) in archs {
+        out.push_str(&prose.text(
+            "error_line",
+            &[
+                ("who", format!("architecture {arch}")),
+                ("errors", errors_line(c)),
+            ],
+        )?);
+    }
+    for (who, c) in [("error_knn", knn), ("error_linear", linear)] {
+        out.push_str(&prose.text(
+            "error_line",
+            &[("who", prose.text(who, &[])?), ("errors", errors_line(c))],
+        )?);
+    }
+    Ok(out)
+}
+
+/// A cross-subject results table: the architectures' rows ([`architecture_rows`]), then the baselines'
+/// (their training seconds left empty).
+fn results_table(mut rows: Vec<Vec<String>>, baselines: Vec<Vec<String>>) -> String {
+    for mut row in baselines {
+        row.push(String::new());
+        rows.push(row);
+    }
+    markdown_table(
+        &[
+            "architecture",
+            "precision",
+            "recall",
+            "F",
+            "sequence accuracy",
+            "train s",
+        ],
+        &rows,
+    )
+}
+
 /// A cross-subject protocol on a loaded skeleton data set (UI-PRMD, MSR, UTKinect), architectures A and B.
 pub(super) fn cross_subject(
     ctx: &Context,
@@ -397,16 +477,7 @@ pub(super) fn cross_subject(
     let prose = cross_subject_prose()?;
     let encoding = Encoding::Joints;
     let all: Vec<&LabelledSequence> = data.sequences.iter().collect();
-    let train: Vec<&LabelledSequence> = all
-        .iter()
-        .copied()
-        .filter(|s| !test_subjects(s.subject))
-        .collect();
-    let test: Vec<&LabelledSequence> = all
-        .iter()
-        .copied()
-        .filter(|s| test_subjects(s.subject))
-        .collect();
+    let (train, test) = split_by(&all, |subject| test_subjects(subject));
     check_split(id, &train, &test)?;
     let mut rows = Vec::new();
     let mut metrics = Vec::new();
@@ -420,25 +491,16 @@ pub(super) fn cross_subject(
         finals,
         baselines,
     } = run_split(ctx, &grids, &data.classes, &train, &test)?;
-    let mut errors = String::new();
-    for ((arch, _), e) in grids.iter().zip(&finals) {
-        errors.push_str(&prose.text(
-            "error_line",
-            &[
-                ("who", format!("architecture {arch}")),
-                ("errors", errors_line(&e.sequence_confusion)),
-            ],
-        )?);
-    }
-    for (who, c) in [
-        ("error_knn", &baselines.sequence_confusion),
-        ("error_linear", &baselines.linear_confusion),
-    ] {
-        errors.push_str(&prose.text(
-            "error_line",
-            &[("who", prose.text(who, &[])?), ("errors", errors_line(c))],
-        )?);
-    }
+    let errors = error_lines(
+        &prose,
+        &grids
+            .iter()
+            .zip(&finals)
+            .map(|((arch, _), e)| (*arch, &e.sequence_confusion))
+            .collect::<Vec<_>>(),
+        &baselines.sequence_confusion,
+        &baselines.linear_confusion,
+    )?;
     let baselines = crate::protocols::recognition_probes::report_baselines(&baselines);
     let folds = validation_folds(&persons, SELECTION_FOLDS);
     for ((((arch, cands), selection), chosen), e) in
@@ -462,29 +524,21 @@ pub(super) fn cross_subject(
         )?);
         let m = e.confusion.metrics();
         let sm = e.sequence_confusion.metrics();
-        ctx.say(format!("{id} {arch}: F {:.3}", m.f_score));
-        table.push(vec![
-            format!(
-                "{arch} (readout k {}, w {})",
-                config.readout_neighbours, config.frame_window
-            ),
-            pct(m.precision_macro),
-            pct(m.recall_macro),
-            pct(m.f_score),
-            pct(sm.accuracy),
-            format!("{:.1}", e.train_seconds),
-        ]);
-        rows.push(shared_summary_row(
+        let name = format!(
+            "{arch} (readout k {}, w {})",
+            config.readout_neighbours, config.frame_window
+        );
+        let (row, summary) = architecture_rows(
+            ctx,
             &prose,
             id,
-            "architecture",
-            &[
-                ("arch", arch.to_string()),
-                ("f", pct(m.f_score)),
-                ("accuracy", pct(sm.accuracy)),
-                ("data", data.source.clone()),
-            ],
-        )?);
+            (arch, name),
+            (&m, &sm),
+            e.train_seconds,
+            &data.source,
+        )?;
+        table.push(row);
+        rows.push(summary);
         metrics.push(
             json!({"architecture": arch, "per_decision": metrics_json(&m),
             "per_sequence": metrics_json(&sm), "config_toml": config.to_toml_string(),
@@ -496,22 +550,7 @@ pub(super) fn cross_subject(
         );
     }
     let (baselines, note, baseline_json) = baselines?;
-    for b in baselines {
-        let mut row = b;
-        row.push(String::new());
-        table.push(row);
-    }
-    let table = markdown_table(
-        &[
-            "architecture",
-            "precision",
-            "recall",
-            "F",
-            "sequence accuracy",
-            "train s",
-        ],
-        &table,
-    );
+    let table = results_table(table, baselines);
     let text = prose.report(&[
         ("header", header(ctx, id, title, &data, encoding)?),
         ("split", extra.to_string()),
@@ -758,16 +797,7 @@ pub(super) fn leave_one_subject_out(
     // The folds run side by side (each fold's own work is parallel too, but not enough to fill the
     // cores); training is deterministic, so this changes only the wall time.
     let fold_runs = try_parallel_map(&persons, &|&subject: &u32| {
-        let train: Vec<&LabelledSequence> = all
-            .iter()
-            .copied()
-            .filter(|s| s.subject != subject)
-            .collect();
-        let test: Vec<&LabelledSequence> = all
-            .iter()
-            .copied()
-            .filter(|s| s.subject == subject)
-            .collect();
+        let (train, test) = split_by(&all, |s| s == subject);
         check_split(id, &train, &test)?;
         ctx.say(format!(
             "{id}: the fold that tests subject {subject} ({} training sequences, {} test) starts",
@@ -835,67 +865,44 @@ pub(super) fn leave_one_subject_out(
     let mut table = Vec::new();
     let mut rows = Vec::new();
     let mut results = Vec::new();
-    let mut errors = String::new();
     for (a, (arch, _)) in grids.iter().enumerate() {
         let m = frame[a].metrics();
         let sm = sequence[a].metrics();
-        ctx.say(format!("{id} {arch}: F {:.3}", m.f_score));
-        table.push(vec![
-            prose.text("loso_arch", &[("arch", arch.to_string())])?,
-            pct(m.precision_macro),
-            pct(m.recall_macro),
-            pct(m.f_score),
-            pct(sm.accuracy),
-            format!("{:.1}", train_seconds[a]),
-        ]);
-        rows.push(shared_summary_row(
+        let name = prose.text("loso_arch", &[("arch", arch.to_string())])?;
+        let (row, summary) = architecture_rows(
+            ctx,
             &prose,
             id,
-            "architecture",
-            &[
-                ("arch", arch.to_string()),
-                ("f", pct(m.f_score)),
-                ("accuracy", pct(sm.accuracy)),
-                ("data", data.source.clone()),
-            ],
-        )?);
+            (arch, name),
+            (&m, &sm),
+            train_seconds[a],
+            &data.source,
+        )?;
+        table.push(row);
+        rows.push(summary);
         results.push(
             json!({"architecture": arch, "per_decision": metrics_json(&m),
             "per_sequence": metrics_json(&sm)}),
         );
-        errors.push_str(&prose.text(
-            "error_line",
-            &[
-                ("who", format!("architecture {arch}")),
-                ("errors", errors_line(&sequence[a])),
-            ],
-        )?);
     }
-    for (who, c) in [("error_knn", &knn_sequence), ("error_linear", &linear)] {
-        errors.push_str(&prose.text(
-            "error_line",
-            &[("who", prose.text(who, &[])?), ("errors", errors_line(c))],
-        )?);
-    }
+    let errors = error_lines(
+        &prose,
+        &grids
+            .iter()
+            .zip(&sequence)
+            .map(|((arch, _), c)| (*arch, c))
+            .collect::<Vec<_>>(),
+        &knn_sequence,
+        &linear,
+    )?;
     let (km, ksm, lm) = (
         knn_frame.metrics(),
         knn_sequence.metrics(),
         linear.metrics(),
     );
-    for mut row in crate::protocols::recognition_probes::baseline_table_rows(&km, &ksm, &lm)? {
-        row.push(String::new());
-        table.push(row);
-    }
-    let table = markdown_table(
-        &[
-            "architecture",
-            "precision",
-            "recall",
-            "F",
-            "sequence accuracy",
-            "train s",
-        ],
-        &table,
+    let table = results_table(
+        table,
+        crate::protocols::recognition_probes::baseline_table_rows(&km, &ksm, &lm)?,
     );
     let mut fold_header = vec!["subject left out".to_string(), "test sequences".to_string()];
     for (arch, _) in &grids {
