@@ -477,7 +477,7 @@ pub(super) fn cross_subject(
     let prose = cross_subject_prose()?;
     let encoding = Encoding::Joints;
     let all: Vec<&LabelledSequence> = data.sequences.iter().collect();
-    let (train, test) = split_by(&all, |subject| test_subjects(subject));
+    let (train, test) = split_by(&all, test_subjects);
     check_split(id, &train, &test)?;
     let mut rows = Vec::new();
     let mut metrics = Vec::new();
