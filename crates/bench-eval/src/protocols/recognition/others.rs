@@ -25,7 +25,7 @@ const GNG_INSERTION_INTERVALS: [usize; 3] = [100, 50, 25];
 /// inputs, `rows` its training inputs estimated from `frames`, its subsampling and epochs) to reach the
 /// cap within about the first half of its training. What is matched is the number of prototypes; the
 /// insertion schedule is not Fritzke's.
-fn gng_at_counts(
+pub fn gng_at_counts(
     gwr: &ArchitectureConfig,
     nodes: &[(String, usize)],
     frames: usize,
@@ -205,6 +205,78 @@ pub fn run_gwr_vs_gng(ctx: &Context) -> Result<Outcome> {
                 ),
             ],
         )?);
+        // The architecture the chapter split's protocol chooses (cad60-new-person's selection on the same
+        // training persons; in `run-all` the memo has its trainings), with GWR layers and with GNG layers
+        // at the node counts its GWR layers reached: the comparison at the architecture the project uses,
+        // beside the preset's. Joints only (its hands and torso scaling read the 39 values); not quick.
+        if encoding == Encoding::Joints && !ctx.quick {
+            let grid = grid(&base_a(ctx), false, ctx.seed)?;
+            let chosen = super::cad60::split_protocol(ctx, &data, &grid, &[test_subject], false)?;
+            let gwr = chosen.test;
+            let gng = Candidate {
+                name: format!("{} (GNG at the GWR's node counts)", chosen.candidate.name),
+                config: gng_at_counts(&chosen.candidate.config, &gwr.nodes, gwr.train_frames),
+                ..chosen.candidate.clone()
+            };
+            ctx.stage(
+                "the selected architecture with GNG layers at its GWR's node counts",
+                1,
+            );
+            let gng_eval = evaluate_candidate(&gng, &data.classes, &train, &test)?;
+            ctx.advance();
+            let label = format!(
+                "`{}`, k {}, w {}",
+                chosen.candidate.name,
+                chosen.candidate.config.readout_neighbours,
+                chosen.candidate.config.frame_window
+            );
+            let mut scores = Vec::new();
+            for (row, e) in [("selected_gwr", &gwr), ("selected_gng", &gng_eval)] {
+                let m = e.confusion.metrics();
+                let sm = e.sequence_confusion.metrics();
+                let name = if row == "selected_gwr" {
+                    prose.text(row, &[("candidate", label.clone())])?
+                } else {
+                    prose.text(row, &[])?
+                };
+                ctx.say(format!("{} {name}: F {:.3}", encoding.name(), m.f_score));
+                table.push(vec![
+                    encoding.name().to_string(),
+                    name.clone(),
+                    pct(m.precision_macro),
+                    pct(m.recall_macro),
+                    pct(m.f_score),
+                    pct(m.accuracy),
+                    pct(sm.accuracy),
+                    e.nodes
+                        .iter()
+                        .map(|(n, c)| format!("{n} {c}"))
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                ]);
+                json_rows.push(json!({"encoding": encoding.name(), "network": name,
+                    "per_decision": metrics_json(&m), "sequence_accuracy": sm.accuracy,
+                    "train_seconds": e.train_seconds}));
+                scores.push((m.f_score, m.accuracy));
+            }
+            baseline_notes.push(prose.text(
+                "selected_note",
+                &[
+                    ("candidate", label),
+                    ("gwr", pct(scores[0].0)),
+                    ("gng", pct(scores[1].0)),
+                    ("seconds", format!("{:.1}", gng_eval.train_seconds)),
+                ],
+            )?);
+            rows.push(prose.summary_row(
+                "selected",
+                &[
+                    ("gwr", pct(scores[0].1)),
+                    ("gng", pct(scores[1].1)),
+                    ("data", data.source.clone()),
+                ],
+            )?);
+        }
         // The baselines on the same encoding and split (issue 10, section 2).
         let (baselines, note, bj) =
             crate::protocols::recognition_probes::baseline_rows(ctx, &data.classes, &train, &test)?;
@@ -996,6 +1068,45 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("and 0 test sequences"), "{e}");
+    }
+
+    /// The selected architecture's rows run only in a full run (not in the tests' quick ones): their
+    /// words take exactly the values `run_gwr_vs_gng` gives them.
+    #[test]
+    fn the_selected_architecture_rows_fill_their_text() {
+        let prose = Prose::parse(GWR_GNG_PROSE, "prose/cad60-gwr-vs-gng.toml").unwrap();
+        let gwr = prose
+            .text("selected_gwr", &[("candidate", "`x`, k 1, w 5".into())])
+            .unwrap();
+        assert!(
+            gwr.contains("`x`, k 1, w 5") && gwr.ends_with("GWR"),
+            "{gwr}"
+        );
+        let gng = prose.text("selected_gng", &[]).unwrap();
+        assert!(gng.contains("GNG"), "{gng}");
+        let note = prose
+            .text(
+                "selected_note",
+                &[
+                    ("candidate", "`x`".into()),
+                    ("gwr", "80.0".into()),
+                    ("gng", "75.0".into()),
+                    ("seconds", "1.0".into()),
+                ],
+            )
+            .unwrap();
+        assert!(note.contains("GWR 80.0") && note.contains("75.0"), "{note}");
+        let row = prose
+            .summary_row(
+                "selected",
+                &[
+                    ("gwr", "80.0".into()),
+                    ("gng", "75.0".into()),
+                    ("data", "CAD-60 (real)".into()),
+                ],
+            )
+            .unwrap();
+        assert_eq!(row.ours, "80.0 / 75.0");
     }
 
     #[test]
