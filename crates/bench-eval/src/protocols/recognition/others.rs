@@ -47,6 +47,35 @@ pub fn gng_at_counts(
     out
 }
 
+/// One row of `cad60-gwr-vs-gng`'s table (the encoding, the layers' `name`, per frame P, R, F and
+/// accuracy, sequence accuracy, node counts), said on the console too, with its per-frame and
+/// per-sequence metrics.
+fn network_row(
+    ctx: &Context,
+    encoding: Encoding,
+    name: &str,
+    e: &hierarchy::select::Evaluation,
+) -> (Vec<String>, Metrics, Metrics) {
+    let m = e.confusion.metrics();
+    let sm = e.sequence_confusion.metrics();
+    ctx.say(format!("{} {name}: F {:.3}", encoding.name(), m.f_score));
+    let row = vec![
+        encoding.name().to_string(),
+        name.to_string(),
+        pct(m.precision_macro),
+        pct(m.recall_macro),
+        pct(m.f_score),
+        pct(m.accuracy),
+        pct(sm.accuracy),
+        e.nodes
+            .iter()
+            .map(|(n, c)| format!("{n} {c}"))
+            .collect::<Vec<_>>()
+            .join(", "),
+    ];
+    (row, m, sm)
+}
+
 /// `cad60-gwr-vs-gng`: architecture A with GWR and with GNG layers, on joints and on the body model; the
 /// new-person split, each network's growth parameter chosen on the training persons (GWR's distance
 /// thresholds, GNG's insertion interval), and GNG again at the chosen GWR's node counts.
@@ -160,23 +189,8 @@ pub fn run_gwr_vs_gng(ctx: &Context) -> Result<Outcome> {
             prose.text("gng_matched", &[])?,
         ];
         for (name, e) in names.iter().zip(evals) {
-            let m = e.confusion.metrics();
-            let sm = e.sequence_confusion.metrics();
-            ctx.say(format!("{} {name}: F {:.3}", encoding.name(), m.f_score));
-            table.push(vec![
-                encoding.name().to_string(),
-                name.clone(),
-                pct(m.precision_macro),
-                pct(m.recall_macro),
-                pct(m.f_score),
-                pct(m.accuracy),
-                pct(sm.accuracy),
-                e.nodes
-                    .iter()
-                    .map(|(n, c)| format!("{n} {c}"))
-                    .collect::<Vec<_>>()
-                    .join(", "),
-            ]);
+            let (row, m, sm) = network_row(ctx, encoding, name, &e);
+            table.push(row);
             json_rows.push(json!({"encoding": encoding.name(), "network": name,
                 "per_decision": metrics_json(&m), "sequence_accuracy": sm.accuracy}));
             f.push(m.accuracy);
@@ -232,28 +246,13 @@ pub fn run_gwr_vs_gng(ctx: &Context) -> Result<Outcome> {
             );
             let mut scores = Vec::new();
             for (row, e) in [("selected_gwr", &gwr), ("selected_gng", &gng_eval)] {
-                let m = e.confusion.metrics();
-                let sm = e.sequence_confusion.metrics();
                 let name = if row == "selected_gwr" {
                     prose.text(row, &[("candidate", label.clone())])?
                 } else {
                     prose.text(row, &[])?
                 };
-                ctx.say(format!("{} {name}: F {:.3}", encoding.name(), m.f_score));
-                table.push(vec![
-                    encoding.name().to_string(),
-                    name.clone(),
-                    pct(m.precision_macro),
-                    pct(m.recall_macro),
-                    pct(m.f_score),
-                    pct(m.accuracy),
-                    pct(sm.accuracy),
-                    e.nodes
-                        .iter()
-                        .map(|(n, c)| format!("{n} {c}"))
-                        .collect::<Vec<_>>()
-                        .join(", "),
-                ]);
+                let (table_row, m, sm) = network_row(ctx, encoding, &name, e);
+                table.push(table_row);
                 json_rows.push(json!({"encoding": encoding.name(), "network": name,
                     "per_decision": metrics_json(&m), "sequence_accuracy": sm.accuracy,
                     "train_seconds": e.train_seconds}));
