@@ -459,10 +459,14 @@ const MEMO_MODELS: usize = 32;
 /// The memo's count so far, for the "done" lines (empty before any hierarchy was trained).
 fn memo_line() -> String {
     let (hits, misses) = hierarchy::memo::stats();
-    if hits + misses == 0 {
+    let scored = hierarchy::memo::evaluation_hits();
+    if hits + misses + scored == 0 {
         String::new()
     } else {
-        format!(" (hierarchy trainings so far: {misses} run, {hits} reused from the memo)")
+        format!(
+            " (hierarchy trainings so far: {misses} run, {hits} reused from the memo; \
+             {scored} evaluations reused whole)"
+        )
     }
 }
 

@@ -13,31 +13,51 @@
 //! [`training_key`]), the class names and every training sequence (labels and the bits of every pose
 //! value). At most `capacity` models are kept, the least recently used leaving first; which one leaves
 //! changes the time, never a result.
+//!
+//! Beside the models it keeps their scores: [`evaluations_memoised`] remembers what a training tested on
+//! some sequences with some readouts gave ([`crate::select::evaluate_readouts`]), so a protocol that
+//! repeats another's model selection (the GWR-against-GNG protocol repeats the chapter split's) neither
+//! trains nor reads the validation sequences again. The key adds the whole configuration (readouts and
+//! vote included), the readouts asked for and every test sequence (label and pose bits) to the
+//! training's; at most [`EVALUATIONS_PER_MODEL`] times the models' capacity are kept, the least recently
+//! used leaving first.
 
 use std::collections::VecDeque;
 use std::sync::{Arc, Mutex};
 
 use sha2::{Digest, Sha256};
 
+use crate::select::{Evaluation, LabelledSequence};
 use crate::{
     ArchitectureConfig, Hierarchy, Result, SequenceVote, TrainingReport, TrainingSequence,
 };
 
+/// Remembered evaluations per remembered model: a selection scores a training on one fold, a protocol
+/// on its test split too. An entry holds a few confusion matrices a readout (a few hundred kB at most).
+pub const EVALUATIONS_PER_MODEL: usize = 8;
+
 /// A remembered training: the model, its report, and the seconds the training took.
 type Entry = Arc<(Hierarchy, TrainingReport, f64)>;
+
+/// A remembered evaluation: one per readout, in the order asked.
+type Scores = Arc<Vec<Evaluation>>;
 
 struct Memo {
     capacity: usize,
     entries: VecDeque<([u8; 32], Entry)>,
+    evaluations: VecDeque<([u8; 32], Scores)>,
     hits: u64,
     misses: u64,
+    evaluation_hits: u64,
 }
 
 static MEMO: Mutex<Memo> = Mutex::new(Memo {
     capacity: 0,
     entries: VecDeque::new(),
+    evaluations: VecDeque::new(),
     hits: 0,
     misses: 0,
+    evaluation_hits: 0,
 });
 
 fn memo() -> std::sync::MutexGuard<'static, Memo> {
@@ -52,12 +72,20 @@ pub fn set_capacity(models: usize) {
     while m.entries.len() > models {
         m.entries.pop_front();
     }
+    while m.evaluations.len() > models * EVALUATIONS_PER_MODEL {
+        m.evaluations.pop_front();
+    }
 }
 
 /// Trainings served from the memo and trainings run, since the process started.
 pub fn stats() -> (u64, u64) {
     let m = memo();
     (m.hits, m.misses)
+}
+
+/// Evaluations served from the memo (neither trained nor tested again), since the process started.
+pub fn evaluation_hits() -> u64 {
+    memo().evaluation_hits
 }
 
 /// The configuration as it enters training: the readout settings (`readout_neighbours`,
@@ -105,6 +133,69 @@ fn digest(
         h.update(&bytes);
     }
     h.finalize().into()
+}
+
+/// [`evaluate`](crate::select::evaluate_readouts)'s scores through the memo: `evaluate` (which trains
+/// `config` on `seqs` and tests on `test` with `readouts`) runs only when the same evaluation is not
+/// remembered. With the memo off, a plain call.
+pub fn evaluations_memoised(
+    config: &ArchitectureConfig,
+    classes: &[String],
+    seqs: &[TrainingSequence<'_>],
+    test: &[&LabelledSequence],
+    readouts: &[(usize, usize)],
+    evaluate: impl FnOnce() -> Result<Vec<Evaluation>>,
+) -> Result<Vec<Evaluation>> {
+    if memo().capacity == 0 {
+        return evaluate();
+    }
+    let key = {
+        let mut h = Sha256::new();
+        h.update(digest(config, classes, seqs));
+        h.update(config.to_toml_string().as_bytes());
+        h.update((readouts.len() as u64).to_le_bytes());
+        for &(k, w) in readouts {
+            h.update((k as u64).to_le_bytes());
+            h.update((w as u64).to_le_bytes());
+        }
+        h.update((test.len() as u64).to_le_bytes());
+        for s in test {
+            h.update(u64::from(s.label).to_le_bytes());
+            h.update((s.poses.nrows() as u64).to_le_bytes());
+            h.update((s.poses.ncols() as u64).to_le_bytes());
+            let mut bytes = Vec::with_capacity(s.poses.len() * 8);
+            for &v in s.poses.iter() {
+                bytes.extend_from_slice(&v.to_bits().to_le_bytes());
+            }
+            h.update(&bytes);
+        }
+        <[u8; 32]>::from(h.finalize())
+    };
+    let found = {
+        let mut m = memo();
+        match m.evaluations.iter().position(|(k, _)| *k == key) {
+            Some(i) => {
+                let e = m.evaluations.remove(i).expect("a position of the list");
+                m.evaluations.push_back(e.clone());
+                m.evaluation_hits += 1;
+                Some(e.1)
+            }
+            None => None,
+        }
+    };
+    if let Some(e) = found {
+        return Ok((*e).clone());
+    }
+    let e: Scores = Arc::new(evaluate()?);
+    let mut m = memo();
+    let keep = m.capacity * EVALUATIONS_PER_MODEL;
+    if keep > 0 && !m.evaluations.iter().any(|(k, _)| *k == key) {
+        m.evaluations.push_back((key, e.clone()));
+        while m.evaluations.len() > keep {
+            m.evaluations.pop_front();
+        }
+    }
+    Ok((*e).clone())
 }
 
 /// [`Hierarchy::train`] through the memo: the model (with `config`'s own readout settings), its report

@@ -201,8 +201,8 @@ pub fn evaluate(
 
 /// Trains `config` on `train` once and tests on `test` with each readout `(readout_neighbours,
 /// frame_window)` ([`crate::Hierarchy::predict_sequence_readouts`]: the layers run once a sequence), one
-/// evaluation a readout, in order. The training goes through [`crate::memo`] (a repeated training is
-/// served from it when the memo is on).
+/// evaluation a readout, in order. The training and the whole evaluation go through [`crate::memo`] (a
+/// repeated training, or a repeated evaluation, is served from it when the memo is on).
 pub fn evaluate_readouts(
     config: &ArchitectureConfig,
     classes: &[String],
@@ -214,7 +214,20 @@ pub fn evaluate_readouts(
         .iter()
         .map(|s| TrainingSequence::labelled(s.poses.view(), s.label))
         .collect();
-    let (model, report, train_seconds) = crate::memo::train_memoised(config, classes, &seqs)?;
+    crate::memo::evaluations_memoised(config, classes, &seqs, test, readouts, || {
+        evaluate_trained(config, classes, &seqs, test, readouts)
+    })
+}
+
+/// [`evaluate_readouts`] without the evaluation memo (the training still goes through it).
+fn evaluate_trained(
+    config: &ArchitectureConfig,
+    classes: &[String],
+    seqs: &[TrainingSequence<'_>],
+    test: &[&LabelledSequence],
+    readouts: &[(usize, usize)],
+) -> Result<Vec<Evaluation>> {
+    let (model, report, train_seconds) = crate::memo::train_memoised(config, classes, seqs)?;
     let nodes: Vec<(String, usize)> = report
         .layers
         .iter()

@@ -138,8 +138,10 @@ fn readouts_scored_in_one_training_equal_a_config_with_that_readout() {
     use hierarchy::select::{evaluate, evaluate_readouts};
     let (names, labelled) = labelled(|s, l| s < 2 && l < 3);
     let classes = names[..3].to_vec();
-    let train: Vec<&LabelledSequence> = labelled.iter().filter(|s| s.subject == 0).collect();
-    let test: Vec<&LabelledSequence> = labelled.iter().filter(|s| s.subject == 1).collect();
+    // Subject 1 trains: the model test above trains on subject 0's sequences with the same
+    // architecture, and two trainings of one key at once would keep either one's time.
+    let train: Vec<&LabelledSequence> = labelled.iter().filter(|s| s.subject == 1).collect();
+    let test: Vec<&LabelledSequence> = labelled.iter().filter(|s| s.subject == 0).collect();
     let arch = small(ArchitectureConfig::architecture_a());
     let readouts = [(1, 1), (3, 5), (1, 15)];
     let all = evaluate_readouts(&arch, &classes, &train, &test, &readouts).unwrap();
@@ -453,6 +455,75 @@ fn the_memo_hands_out_the_model_a_new_training_makes() {
     let (fourth, _, _) = train_memoised(&arch, &classes, &seqs[1..]).unwrap();
     assert!(stats().1 > misses, "other sequences are trained");
     assert_ne!(fourth, fresh);
+}
+
+#[test]
+fn the_memo_hands_out_the_scores_a_new_evaluation_makes_and_keys_them_by_test_and_readouts() {
+    use hierarchy::memo::{evaluation_hits, set_capacity};
+    use hierarchy::select::{evaluate_readouts, Evaluation};
+    let (names, labelled) = labelled(|s, l| s < 2 && l < 3);
+    let classes = names[..3].to_vec();
+    // Subject 1 trains: the model test above trains on subject 0's sequences with the same
+    // architecture, and two trainings of one key at once would keep either one's time.
+    let train: Vec<&LabelledSequence> = labelled.iter().filter(|s| s.subject == 1).collect();
+    let test: Vec<&LabelledSequence> = labelled.iter().filter(|s| s.subject == 0).collect();
+    let arch = small(ArchitectureConfig::architecture_a());
+    let readouts = [(1, 1), (3, 5)];
+    let same = |a: &[Evaluation], b: &[Evaluation]| {
+        a.len() == b.len()
+            && a.iter().zip(b).all(|(x, y)| {
+                (
+                    &x.confusion,
+                    &x.window_confusion,
+                    &x.sequence_confusion,
+                    &x.sequence_confusion_majority,
+                    &x.sequence_confusion_histograms,
+                    x.train_frames,
+                    &x.nodes,
+                ) == (
+                    &y.confusion,
+                    &y.window_confusion,
+                    &y.sequence_confusion,
+                    &y.sequence_confusion_majority,
+                    &y.sequence_confusion_histograms,
+                    y.train_frames,
+                    &y.nodes,
+                )
+            })
+    };
+    // Other tests of this binary use the memo meanwhile (it is process-wide, so it is not turned off
+    // here): a large capacity keeps this test's entries, and the hit count is a lower bound.
+    set_capacity(256);
+    let first = evaluate_readouts(&arch, &classes, &train, &test, &readouts).unwrap();
+    let hits = evaluation_hits();
+    let again = evaluate_readouts(&arch, &classes, &train, &test, &readouts).unwrap();
+    assert!(
+        evaluation_hits() > hits,
+        "a repeated evaluation is served whole"
+    );
+    assert!(same(&again, &first));
+    assert_eq!(
+        again[0].train_seconds.to_bits(),
+        first[0].train_seconds.to_bits()
+    );
+    // Other test sequences are tested: their frames and sequences are counted, not the first set's.
+    let frames =
+        |seqs: &[&LabelledSequence]| seqs.iter().map(|s| s.poses.nrows() as u64).sum::<u64>();
+    let fewer = evaluate_readouts(&arch, &classes, &train, &test[1..], &readouts).unwrap();
+    assert_eq!(fewer[0].confusion.metrics().samples, frames(&test[1..]));
+    assert_eq!(first[0].confusion.metrics().samples, frames(&test));
+    assert_eq!(
+        fewer[1].sequence_confusion.metrics().samples,
+        test.len() as u64 - 1
+    );
+    // Other readouts are read: one readout asked alone gives what it gave among others.
+    let one = evaluate_readouts(&arch, &classes, &train, &test, &readouts[1..]).unwrap();
+    assert_eq!(one.len(), 1);
+    assert!(same(&one, &first[1..]));
+    assert!(
+        !same(&one, &first[..1]),
+        "the two readouts label differently here"
+    );
 }
 
 #[test]

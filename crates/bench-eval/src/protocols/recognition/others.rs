@@ -338,6 +338,20 @@ pub fn run_gwr_vs_gng(ctx: &Context) -> Result<Outcome> {
 /// subjects: 3 folds instead of 7).
 const SELECTION_FOLDS: usize = 3;
 
+/// The progress of one of several folds run side by side: its lines say which fold, its stages and
+/// units are left to the stage that counts the folds (one fold's stage would replace another's).
+struct FoldProgress<'a> {
+    ctx: &'a Context,
+    fold: String,
+}
+
+impl SelectionProgress for FoldProgress<'_> {
+    fn say(&self, line: String) {
+        self.ctx
+            .say(format!("{}: {}", self.fold, line.trim_start()));
+    }
+}
+
 /// The sequences of `all` whose subject `is_test` says tests, and the others (train, test).
 fn split_by<'a>(
     all: &[&'a LabelledSequence],
@@ -405,14 +419,14 @@ struct SplitRun {
 /// candidates on the first fold go on), then the chosen ones trained on every training subject and
 /// tested, the baselines beside them.
 fn run_split(
-    ctx: &Context,
+    progress: &dyn SelectionProgress,
     grids: &[(&'static str, Vec<Candidate>)],
     classes: &[String],
     train: &[&LabelledSequence],
     test: &[&LabelledSequence],
 ) -> Result<SplitRun> {
     let selections = select_many(
-        ctx,
+        progress,
         &grids
             .iter()
             .map(|(arch, c)| (*arch, c.as_slice()))
@@ -429,8 +443,8 @@ fn run_split(
         .collect();
     // The chosen candidates as validated (with their mirrored training copies when they ask for them),
     // both architectures at once, and beside them the baselines (a core would otherwise wait for A).
-    ctx.stage(
-        format!(
+    progress.stage(
+        &format!(
             "the chosen architectures trained and tested, and the baselines (frame 5-NN over {} \
              training sequences, the sequence logistic regression)",
             train.len()
@@ -441,11 +455,11 @@ fn run_split(
         || {
             try_parallel_map(&chosen, &|c: &Candidate| {
                 let e = evaluate_candidate(c, classes, train, test);
-                ctx.advance();
+                progress.advance();
                 Ok(e?)
             })
         },
-        || crate::protocols::recognition_probes::compute_baselines(ctx, classes, train, test),
+        || crate::protocols::recognition_probes::compute_baselines(progress, classes, train, test),
     );
     Ok(SplitRun {
         selections,
@@ -866,7 +880,16 @@ pub(super) fn leave_one_subject_out(
     let mut alphas = Vec::new();
     let mut train_seconds = vec![0.0; grids.len()];
     // The folds run side by side (each fold's own work is parallel too, but not enough to fill the
-    // cores); training is deterministic, so this changes only the wall time.
+    // cores); training is deterministic, so this changes only the wall time. One stage counts the folds
+    // (a fold's own stages would replace each other's), and each fold's lines name it.
+    ctx.stage(
+        format!(
+            "leave-one-subject-out folds, each choosing its parameters on its training subjects ({} \
+             folds)",
+            persons.len()
+        ),
+        persons.len(),
+    );
     let fold_runs = try_parallel_map(&persons, &|&subject: &u32| {
         let (train, test) = split_by(&all, |s| s == subject);
         check_split(id, &train, &test)?;
@@ -875,7 +898,13 @@ pub(super) fn leave_one_subject_out(
             train.len(),
             test.len()
         ));
-        run_split(ctx, &grids, classes, &train, &test)
+        let progress = FoldProgress {
+            ctx,
+            fold: format!("fold {subject}"),
+        };
+        let run = run_split(&progress, &grids, classes, &train, &test);
+        ctx.advance();
+        run
     })?;
     for (&subject, run) in persons.iter().zip(&fold_runs) {
         let test_len = all.iter().filter(|s| s.subject == subject).count();

@@ -376,18 +376,18 @@ pub fn measure_baselines(
     compute_baselines(ctx, classes, train, test)
 }
 
-/// [`measure_baselines`] as two units of the current stage (no stage of its own): to run beside other
-/// work of a protocol.
+/// [`measure_baselines`] as two units of `progress`'s current stage (no stage of its own): to run beside
+/// other work of a protocol.
 pub fn compute_baselines(
-    ctx: &crate::protocols::Context,
+    progress: &dyn hierarchy::select::SelectionProgress,
     classes: &[String],
     train: &[&LabelledSequence],
     test: &[&LabelledSequence],
 ) -> Result<Baselines> {
     let (frame, seq) = frame_knn(classes, train, test, 1)?;
-    ctx.advance();
+    progress.advance();
     let (lin, alpha, scores) = sequence_linear(classes, train, test)?;
-    ctx.advance();
+    progress.advance();
     Ok(Baselines {
         frame: frame.metrics(),
         sequence: seq.metrics(),
