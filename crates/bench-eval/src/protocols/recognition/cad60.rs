@@ -45,7 +45,22 @@ pub(super) struct Lopo {
     pub(super) f: f64,
     pub(super) f_window: f64,
     pub(super) sequence_accuracy: f64,
-    pub(super) folds: Vec<(u32, f64, f64, f64)>,
+    pub(super) folds: Vec<LopoFold>,
+    /// The baselines' means over the same folds: frame k-NN F per frame and per sequence (majority),
+    /// the sequence logistic regression per sequence.
+    pub(super) baselines: (f64, f64, f64),
+}
+
+/// One fold of [`Lopo`]: the hierarchy's measures and, on the same split, the baselines'.
+pub(super) struct LopoFold {
+    pub(super) person: u32,
+    pub(super) f: f64,
+    pub(super) f_window: f64,
+    pub(super) sequence_accuracy: f64,
+    /// Frame k-NN: F per frame, accuracy per sequence (majority of its frames).
+    pub(super) knn: (f64, f64),
+    /// The sequence-level logistic regression's accuracy per sequence.
+    pub(super) linear: f64,
 }
 
 /// Tunes on the training persons, tests on the test persons, and optionally runs leave-one-person-out
@@ -129,6 +144,26 @@ pub(super) fn split_protocol(
         test_eval.train_seconds
     ));
     let lopo = if lopo {
+        // The baselines on the same folds (a few seconds each), so that the hierarchy's mean over every
+        // person stands beside theirs, not only its score on the one test person.
+        ctx.stage(
+            "the baselines on the leave-one-person-out folds",
+            persons.len(),
+        );
+        let fold_baselines = try_parallel_map(&persons, &|held: &Vec<u32>| {
+            let (tr, te): (Vec<&LabelledSequence>, Vec<&LabelledSequence>) = all
+                .iter()
+                .copied()
+                .partition(|x| !held.contains(&x.subject));
+            let b = crate::protocols::recognition_probes::compute_baselines(
+                &(),
+                &data.classes,
+                &tr,
+                &te,
+            );
+            ctx.advance();
+            b
+        })?;
         let mut out = Lopo {
             precision: 0.0,
             recall: 0.0,
@@ -136,19 +171,33 @@ pub(super) fn split_protocol(
             f_window: 0.0,
             sequence_accuracy: 0.0,
             folds: Vec::new(),
+            baselines: (0.0, 0.0, 0.0),
         };
         let n = fold_evals.len().max(1) as f64;
-        for &(held, e) in &fold_evals {
+        for (&(held, e), b) in fold_evals.iter().zip(&fold_baselines) {
             let m = e.confusion.metrics();
             let wm = e.window_confusion.metrics();
             let sa = e.sequence_confusion.metrics().accuracy;
-            ctx.say(format!("leave out person {}: F {:.3}", held[0], m.f_score));
+            ctx.say(format!(
+                "leave out person {}: F {:.3} (frame k-NN {:.3})",
+                held[0], m.f_score, b.frame.f_score
+            ));
             out.precision += m.precision_macro / n;
             out.recall += m.recall_macro / n;
             out.f += m.f_score / n;
             out.f_window += wm.f_score / n;
             out.sequence_accuracy += sa / n;
-            out.folds.push((held[0], m.f_score, wm.f_score, sa));
+            out.baselines.0 += b.frame.f_score / n;
+            out.baselines.1 += b.sequence.accuracy / n;
+            out.baselines.2 += b.linear.accuracy / n;
+            out.folds.push(LopoFold {
+                person: held[0],
+                f: m.f_score,
+                f_window: wm.f_score,
+                sequence_accuracy: sa,
+                knn: (b.frame.f_score, b.sequence.accuracy),
+                linear: b.linear.accuracy,
+            });
         }
         Some(out)
     } else {
@@ -582,10 +631,28 @@ pub(super) fn new_person(
             "leave-one-out",
             &[("f", pct(l.f)), ("data", data.source.clone())],
         )?);
+        rows_out.push(shared_summary_row(
+            &prose,
+            id,
+            "leave-one-out-baselines",
+            &[
+                ("f", pct(l.f)),
+                ("accuracy", pct(l.sequence_accuracy)),
+                ("knn_f", pct(l.baselines.0)),
+                ("knn_sequence", pct(l.baselines.1)),
+                ("linear_sequence", pct(l.baselines.2)),
+                ("data", data.source.clone()),
+            ],
+        )?);
         lopo_json = json!({"precision_macro": l.precision, "recall_macro": l.recall, "f_score": l.f,
             "f_score_window": l.f_window, "sequence_accuracy": l.sequence_accuracy,
-            "folds": l.folds.iter().map(|(s, f, w, a)| json!({"test_person": s, "f_score": f,
-                "f_score_window": w, "sequence_accuracy": a})).collect::<Vec<_>>()});
+            "baselines": {"frame_knn_f_score": l.baselines.0,
+                "frame_knn_sequence_accuracy": l.baselines.1,
+                "linear_sequence_accuracy": l.baselines.2},
+            "folds": l.folds.iter().map(|f| json!({"test_person": f.person, "f_score": f.f,
+                "f_score_window": f.f_window, "sequence_accuracy": f.sequence_accuracy,
+                "frame_knn_f_score": f.knn.0, "frame_knn_sequence_accuracy": f.knn.1,
+                "linear_sequence_accuracy": f.linear})).collect::<Vec<_>>()});
     }
     let mut probes_md = String::new();
     let mut probe_json = serde_json::Value::Null;
@@ -675,7 +742,17 @@ pub(super) fn lopo_section(prose: &Prose, l: &Lopo) -> Result<String> {
     let rows: Vec<Vec<String>> = l
         .folds
         .iter()
-        .map(|(s, f, w, a)| vec![s.to_string(), pct(*f), pct(*w), pct(*a)])
+        .map(|f| {
+            vec![
+                f.person.to_string(),
+                pct(f.f),
+                pct(f.f_window),
+                pct(f.sequence_accuracy),
+                pct(f.knn.0),
+                pct(f.knn.1),
+                pct(f.linear),
+            ]
+        })
         .collect();
     prose.text(
         "lopo",
@@ -686,6 +763,9 @@ pub(super) fn lopo_section(prose: &Prose, l: &Lopo) -> Result<String> {
             ("f_window", pct(l.f_window)),
             ("window", WINDOW_FRAMES.to_string()),
             ("accuracy", pct(l.sequence_accuracy)),
+            ("knn_f", pct(l.baselines.0)),
+            ("knn_sequence", pct(l.baselines.1)),
+            ("linear_sequence", pct(l.baselines.2)),
             (
                 "table",
                 markdown_table(
@@ -694,6 +774,9 @@ pub(super) fn lopo_section(prose: &Prose, l: &Lopo) -> Result<String> {
                         "F per frame",
                         "F per window",
                         "sequence accuracy",
+                        "frame 5-NN: F per frame",
+                        "frame 5-NN: sequence accuracy",
+                        "logistic regression: sequence accuracy",
                     ],
                     &rows,
                 ),

@@ -404,14 +404,50 @@ mod tests {
             f: 0.375,
             f_window: 0.5,
             sequence_accuracy: 1.0,
-            folds: vec![(1, 0.5, 0.5, 1.0), (2, 0.25, 0.5, 1.0)],
+            folds: [(1, 0.5), (2, 0.25)]
+                .into_iter()
+                .map(|(person, f)| super::cad60::LopoFold {
+                    person,
+                    f,
+                    f_window: 0.5,
+                    sequence_accuracy: 1.0,
+                    knn: (0.125, 0.75),
+                    linear: 0.625,
+                })
+                .collect(),
+            baselines: (0.125, 0.75, 0.625),
         };
         let new_person = new_person_prose().unwrap();
         let md = lopo_section(&new_person, &lopo).unwrap();
         assert!(
             md.contains("precision 50.0, recall 25.0, F 37.5 per frame; F 50.0 with the 45-frame")
         );
-        assert!(md.contains("| 2 | 25.0 | 50.0 | 100.0 |"), "{md}");
+        assert!(
+            md.contains("frame 5-NN F 12.5 per frame and 75.0 per sequence (majority), the sequence-level logistic regression 62.5 per sequence"),
+            "{md}"
+        );
+        assert!(
+            md.contains("| 2 | 25.0 | 50.0 | 100.0 | 12.5 | 75.0 | 62.5 |"),
+            "{md}"
+        );
+        let row = shared_summary_row(
+            &new_person,
+            "cad60-new-person",
+            "leave-one-out-baselines",
+            &[
+                ("f", "37.5".into()),
+                ("accuracy", "100.0".into()),
+                ("knn_f", "12.5".into()),
+                ("knn_sequence", "75.0".into()),
+                ("linear_sequence", "62.5".into()),
+                ("data", "CAD-60 (real)".into()),
+            ],
+        )
+        .unwrap();
+        assert_eq!(row.ours, "37.5 / 100.0; 12.5 / 75.0; 62.5");
+        assert!(row
+            .measure
+            .starts_with("F per frame / accuracy per sequence, leave one person out"));
         let v = |names: &[&'static str]| -> Vec<(&'static str, String)> {
             names.iter().map(|n| (*n, "x".to_string())).collect()
         };

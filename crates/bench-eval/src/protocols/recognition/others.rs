@@ -636,15 +636,24 @@ pub(super) fn cross_subject(
     }
     let (baselines, note, baseline_json) = baselines?;
     let table = results_table(table, baselines);
+    let (validation, validation_row, validation_json) =
+        validation_comparison(ctx, &prose, &grids, &selections, &data.classes, &train)?;
+    let mut validation_row = validation_row;
+    validation_row.push(("data", data.source.clone()));
+    let mut row = prose.summary_row("validation-baselines", &validation_row)?;
+    row.protocol = id.into();
+    rows.push(row);
     let text = prose.report(&[
         ("header", header(ctx, id, title, &data, encoding)?),
         ("split", extra.to_string()),
         ("table", table),
         ("note", note),
         ("errors", errors),
+        ("validation", validation),
         ("readouts", readout_text),
     ])?;
     metrics.push(json!({"baselines": baseline_json}));
+    metrics.push(json!({"validation_folds": validation_json}));
     let md = write(ctx, &format!("{id}.md"), &text)?;
     Ok(Outcome {
         rows,
@@ -652,6 +661,90 @@ pub(super) fn cross_subject(
         metrics: json!({"protocol": id, "data": data.source, "real_data": data.real,
             "seed": ctx.seed, "results": metrics}),
     })
+}
+
+/// The values of a summary row, by name.
+type SummaryValues = Vec<(&'static str, String)>;
+
+/// The chosen candidates' validation scores beside the baselines on the same validation folds of the
+/// training subjects ([`validation_folds`] of [`SELECTION_FOLDS`]): a comparison on more subjects than
+/// the test split holds, with the test subjects out of it. The text, the summary row's values (but its
+/// data) and the JSON.
+fn validation_comparison(
+    ctx: &Context,
+    prose: &Prose,
+    grids: &[(&'static str, Vec<Candidate>)],
+    selections: &[hierarchy::select::Selection],
+    classes: &[String],
+    train: &[&LabelledSequence],
+) -> Result<(String, SummaryValues, serde_json::Value)> {
+    let folds = validation_folds(&subjects(train), SELECTION_FOLDS);
+    ctx.stage(
+        "the baselines on the selection's validation folds",
+        folds.len(),
+    );
+    let per_fold = try_parallel_map(&folds, &|left_out: &Vec<u32>| {
+        let (inner_train, inner_test) = split_by(train, |s| left_out.contains(&s));
+        let b = crate::protocols::recognition_probes::compute_baselines(
+            &(),
+            classes,
+            &inner_train,
+            &inner_test,
+        );
+        ctx.advance();
+        b
+    })?;
+    let n = per_fold.len().max(1) as f64;
+    let mean = |f: &dyn Fn(&crate::protocols::recognition_probes::Baselines) -> f64| {
+        per_fold.iter().map(f).sum::<f64>() / n
+    };
+    let (knn_f, knn_sequence, linear) = (
+        mean(&|b| b.frame.f_score),
+        mean(&|b| b.sequence.accuracy),
+        mean(&|b| b.linear.accuracy),
+    );
+    let mut archs = Vec::new();
+    let mut arch_json = Vec::new();
+    let (mut names, mut ours) = (Vec::new(), Vec::new());
+    for ((arch, cands), selection) in grids.iter().zip(selections) {
+        let v = selection.chosen_scores(cands);
+        let sequence = v.sequence_accuracy_by(selection.sequence_vote);
+        names.push(format!("architecture {arch}"));
+        ours.push(format!("{} / {}", pct(v.f_frame), pct(sequence)));
+        archs.push(prose.text(
+            "validation_arch",
+            &[
+                ("arch", arch.to_string()),
+                ("f", pct(v.f_frame)),
+                ("sequence", pct(sequence)),
+            ],
+        )?);
+        arch_json.push(json!({"architecture": arch, "f_frame": v.f_frame,
+            "sequence_accuracy": sequence}));
+    }
+    let text = prose.text(
+        "validation",
+        &[
+            ("folds", folds.len().to_string()),
+            ("archs", archs.join(", ")),
+            ("knn_f", pct(knn_f)),
+            ("knn_sequence", pct(knn_sequence)),
+            ("linear", pct(linear)),
+        ],
+    )?;
+    let row = vec![
+        ("archs", names.join("; ")),
+        ("ours", ours.join("; ")),
+        ("knn_f", pct(knn_f)),
+        ("knn_sequence", pct(knn_sequence)),
+        ("linear", pct(linear)),
+    ];
+    Ok((
+        text,
+        row,
+        json!({"folds": folds, "hierarchy": arch_json, "frame_knn_f_score": knn_f,
+            "frame_knn_sequence_accuracy": knn_sequence, "linear_sequence_accuracy": linear}),
+    ))
 }
 
 /// `ui-prmd-recognition`: the 10 movements (correct and incorrect repetitions), subjects 1-7 train,
