@@ -6,6 +6,9 @@
 //! over the last `W` frames (causal) for the frame's label, over every frame for the sequence's.
 //!
 //! `SOM_DATASETS=... DATA=cad60|ui-prmd [SPEC=...] [SEEDS=7,8,9] [W=61] cargo run --release -p bench-eval --example seed_ensemble`
+//!
+//! With `SPECS=a;b;c` the members are those candidates instead (each with the first of `SEEDS`): models of
+//! other temporal scales, say, read together the same way.
 
 use bench_eval::protocols::Context;
 use hierarchy::metrics::ConfusionMatrix;
@@ -44,7 +47,15 @@ fn main() -> anyhow::Result<()> {
         vec![vec![1, 4, 7]]
     };
     let c = classes.len();
-    let n = seeds.len();
+    // The members: (spec, seed), the seeds of one spec or, with SPECS, several specs with one seed.
+    let members: Vec<(String, u64)> = match std::env::var("SPECS") {
+        Ok(v) if !v.trim().is_empty() => v
+            .split(';')
+            .map(|s| (s.trim().to_string(), seeds[0]))
+            .collect(),
+        _ => seeds.iter().map(|&s| (spec.clone(), s)).collect(),
+    };
+    let n = members.len();
     // [model or ensemble] -> confusion, merged over the folds.
     let mut frame: Vec<ConfusionMatrix> = (0..=n).map(|_| ConfusionMatrix::new(&classes)).collect();
     let mut seq: Vec<ConfusionMatrix> = (0..=n).map(|_| ConfusionMatrix::new(&classes)).collect();
@@ -55,16 +66,16 @@ fn main() -> anyhow::Result<()> {
         // Per model, per test sequence, per frame: the windowed histogram; and the sequence's sum.
         let mut windowed: Vec<Vec<Vec<Vec<f64>>>> = Vec::new();
         let mut summed: Vec<Vec<Vec<f64>>> = Vec::new();
-        for &seed in &seeds {
+        for (spec, seed) in &members {
             let cand = candidates(
                 &hierarchy::ArchitectureConfig::architecture_a(),
-                std::slice::from_ref(&spec),
+                std::slice::from_ref(spec),
                 false,
-                seed,
+                *seed,
             )?
             .remove(0);
             let (model, _, secs) = train_candidate(&cand, &classes, &train)?;
-            eprintln!("fold {f:?} seed {seed}: trained in {secs:.1} s");
+            eprintln!("fold {f:?} {spec} seed {seed}: trained in {secs:.1} s");
             let labels = model.labels();
             let mut per_seq_w = Vec::new();
             let mut per_seq_s = Vec::new();
@@ -126,7 +137,7 @@ fn main() -> anyhow::Result<()> {
     println!("| --- | --- | --- |");
     for m in 0..=n {
         let name = if m < n {
-            format!("seed {}", seeds[m])
+            format!("`{}` seed {}", members[m].0, members[m].1)
         } else {
             format!("ensemble of {n}")
         };
