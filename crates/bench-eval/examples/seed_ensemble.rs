@@ -8,7 +8,12 @@
 //! `SOM_DATASETS=... DATA=cad60|ui-prmd [SPEC=...] [SEEDS=7,8,9] [W=61] cargo run --release -p bench-eval --example seed_ensemble`
 //!
 //! With `SPECS=a;b;c` the members are those candidates instead (each with the first of `SEEDS`): models of
-//! other temporal scales, say, read together the same way.
+//! other temporal scales, say, read together the same way. With `MIRRORED=1` every member also reads
+//! each test sequence's mirror image (`features::encode::mirrored`, the copies mirrored training adds)
+//! as one more member: the same model, a second view of each frame. With `WARP=0.8,1.25` every training
+//! sequence is also trained on resampled to those speeds (linear interpolation between frames; 0.8
+//! plays it at 0.8 times the speed, so it lasts 1.25 times as long): people execute the same movement
+//! at different speeds.
 
 use bench_eval::protocols::Context;
 use hierarchy::metrics::ConfusionMatrix;
@@ -24,6 +29,27 @@ fn argmax(v: &[f64]) -> Option<u32> {
         }
     }
     best.map(|b| b as u32)
+}
+
+/// `poses` played at `speed` times its speed: frame i of the result is the pose at time i x speed of
+/// the original, linearly interpolated between its two neighbouring frames (at least one frame).
+fn resampled(poses: &ndarray::Array2<f64>, speed: f64) -> ndarray::Array2<f64> {
+    let (n, d) = poses.dim();
+    if n < 2 {
+        return poses.clone();
+    }
+    let m = (((n - 1) as f64 / speed).floor() as usize + 1).max(1);
+    let mut out = ndarray::Array2::zeros((m, d));
+    for i in 0..m {
+        let t = (i as f64 * speed).min((n - 1) as f64);
+        let a = t.floor() as usize;
+        let b = (a + 1).min(n - 1);
+        let w = t - a as f64;
+        for j in 0..d {
+            out[[i, j]] = (1.0 - w) * poses[[a, j]] + w * poses[[b, j]];
+        }
+    }
+    out
 }
 
 // The frames are indexed across the models (model m, sequence si, frame t).
@@ -46,6 +72,13 @@ fn main() -> anyhow::Result<()> {
     } else {
         vec![vec![1, 4, 7]]
     };
+    let warps: Vec<f64> = match std::env::var("WARP") {
+        Ok(v) if !v.trim().is_empty() => v
+            .split(',')
+            .map(|s| s.trim().parse())
+            .collect::<Result<_, _>>()?,
+        _ => Vec::new(),
+    };
     let c = classes.len();
     // The members: (spec, seed), the seeds of one spec or, with SPECS, several specs with one seed.
     let members: Vec<(String, u64)> = match std::env::var("SPECS") {
@@ -55,18 +88,44 @@ fn main() -> anyhow::Result<()> {
             .collect(),
         _ => seeds.iter().map(|&s| (spec.clone(), s)).collect(),
     };
+    // (spec, seed, whether the member reads the mirrored test sequences).
+    let mirrored_too = std::env::var("MIRRORED").is_ok_and(|v| v == "1");
+    let members: Vec<(String, u64, bool)> = members
+        .into_iter()
+        .flat_map(|(spec, seed)| {
+            let both = if mirrored_too {
+                vec![false, true]
+            } else {
+                vec![false]
+            };
+            both.into_iter().map(move |m| (spec.clone(), seed, m))
+        })
+        .collect();
+    // The memo trains a member's model once for both of its readings.
+    hierarchy::memo::set_capacity(members.len());
     let n = members.len();
     // [model or ensemble] -> confusion, merged over the folds.
     let mut frame: Vec<ConfusionMatrix> = (0..=n).map(|_| ConfusionMatrix::new(&classes)).collect();
     let mut seq: Vec<ConfusionMatrix> = (0..=n).map(|_| ConfusionMatrix::new(&classes)).collect();
     for f in &folds {
-        let train: Vec<&LabelledSequence> =
+        let plain: Vec<&LabelledSequence> =
             seqs.iter().filter(|s| !f.contains(&s.subject)).collect();
+        let warped: Vec<LabelledSequence> = warps
+            .iter()
+            .flat_map(|&speed| {
+                plain.iter().map(move |s| LabelledSequence {
+                    id: format!("{}-x{speed}", s.id),
+                    poses: resampled(&s.poses, speed),
+                    ..(*s).clone()
+                })
+            })
+            .collect();
+        let train: Vec<&LabelledSequence> = plain.iter().copied().chain(warped.iter()).collect();
         let test: Vec<&LabelledSequence> = seqs.iter().filter(|s| f.contains(&s.subject)).collect();
         // Per model, per test sequence, per frame: the windowed histogram; and the sequence's sum.
         let mut windowed: Vec<Vec<Vec<Vec<f64>>>> = Vec::new();
         let mut summed: Vec<Vec<Vec<f64>>> = Vec::new();
-        for (spec, seed) in &members {
+        for (spec, seed, mirror) in &members {
             let cand = candidates(
                 &hierarchy::ArchitectureConfig::architecture_a(),
                 std::slice::from_ref(spec),
@@ -80,9 +139,16 @@ fn main() -> anyhow::Result<()> {
             let mut per_seq_w = Vec::new();
             let mut per_seq_s = Vec::new();
             for s in &test {
-                let padded = padded_for_warm_up(&model, s.poses.view());
-                let poses = padded.as_ref().map_or(s.poses.view(), |p| p.view());
-                let skip = poses.nrows() - s.poses.nrows();
+                let flipped;
+                let s_poses = if *mirror {
+                    flipped = features::encode::mirrored(&s.poses);
+                    &flipped
+                } else {
+                    &s.poses
+                };
+                let padded = padded_for_warm_up(&model, s_poses.view());
+                let poses = padded.as_ref().map_or(s_poses.view(), |p| p.view());
+                let skip = poses.nrows() - s_poses.nrows();
                 let p = model.predict_sequence(poses)?;
                 let hs: Vec<Vec<f64>> = p.frames[skip..]
                     .iter()
@@ -137,7 +203,12 @@ fn main() -> anyhow::Result<()> {
     println!("| --- | --- | --- |");
     for m in 0..=n {
         let name = if m < n {
-            format!("`{}` seed {}", members[m].0, members[m].1)
+            format!(
+                "`{}` seed {}{}",
+                members[m].0,
+                members[m].1,
+                if members[m].2 { ", mirrored input" } else { "" }
+            )
         } else {
             format!("ensemble of {n}")
         };
