@@ -104,25 +104,49 @@ pub(super) fn split_protocol(
     };
     let mut jobs: Vec<Vec<u32>> = vec![test_subjects.to_vec()];
     jobs.extend(persons.iter().filter(|p| *p != test_subjects).cloned());
+    // The baselines on the leave-one-person-out folds (a few seconds each) run beside the trainings, so
+    // that the hierarchy's mean over every person stands beside theirs, not only its score on the one
+    // test person.
+    let baseline_folds: &[Vec<u32>] = if lopo { &persons } else { &[] };
     ctx.stage(
-        "hierarchies trained and tested (the test split, then one per person left out)",
-        jobs.len(),
+        "hierarchies trained and tested (the test split, then one per person left out), and the \
+         baselines on the leave-one-person-out folds",
+        jobs.len() + baseline_folds.len(),
     );
-    let mut evals = try_parallel_map(&jobs, &|held: &Vec<u32>| {
-        let tr: Vec<&LabelledSequence> = all
-            .iter()
-            .copied()
-            .filter(|x| !held.contains(&x.subject))
-            .collect();
-        let te: Vec<&LabelledSequence> = all
-            .iter()
-            .copied()
-            .filter(|x| held.contains(&x.subject))
-            .collect();
-        let e = evaluate_candidate(candidate, &data.classes, &tr, &te);
-        ctx.advance();
-        Ok(e?)
-    })?;
+    let (evals, fold_baselines) = rayon::join(
+        || {
+            try_parallel_map(&jobs, &|held: &Vec<u32>| {
+                let tr: Vec<&LabelledSequence> = all
+                    .iter()
+                    .copied()
+                    .filter(|x| !held.contains(&x.subject))
+                    .collect();
+                let te: Vec<&LabelledSequence> = all
+                    .iter()
+                    .copied()
+                    .filter(|x| held.contains(&x.subject))
+                    .collect();
+                let e = evaluate_candidate(candidate, &data.classes, &tr, &te);
+                ctx.advance();
+                Ok(e?)
+            })
+        },
+        || {
+            try_parallel_map(baseline_folds, &|held: &Vec<u32>| {
+                let (tr, te): (Vec<&LabelledSequence>, Vec<&LabelledSequence>) =
+                    all.iter().copied().partition(|x| !held.contains(&x.subject));
+                let b = crate::protocols::recognition_probes::compute_baselines(
+                    &(),
+                    &data.classes,
+                    &tr,
+                    &te,
+                );
+                ctx.advance();
+                b
+            })
+        },
+    );
+    let (mut evals, fold_baselines) = (evals?, fold_baselines?);
     let test_eval = evals.remove(0);
     let fold_evals: Vec<(&Vec<u32>, &Evaluation)> = {
         let mut rest = jobs[1..].iter().zip(&evals);
@@ -144,26 +168,6 @@ pub(super) fn split_protocol(
         test_eval.train_seconds
     ));
     let lopo = if lopo {
-        // The baselines on the same folds (a few seconds each), so that the hierarchy's mean over every
-        // person stands beside theirs, not only its score on the one test person.
-        ctx.stage(
-            "the baselines on the leave-one-person-out folds",
-            persons.len(),
-        );
-        let fold_baselines = try_parallel_map(&persons, &|held: &Vec<u32>| {
-            let (tr, te): (Vec<&LabelledSequence>, Vec<&LabelledSequence>) = all
-                .iter()
-                .copied()
-                .partition(|x| !held.contains(&x.subject));
-            let b = crate::protocols::recognition_probes::compute_baselines(
-                &(),
-                &data.classes,
-                &tr,
-                &te,
-            );
-            ctx.advance();
-            b
-        })?;
         let mut out = Lopo {
             precision: 0.0,
             recall: 0.0,

@@ -411,6 +411,9 @@ struct SplitRun {
     finals: Vec<hierarchy::select::Evaluation>,
     /// The two baselines on the same split.
     baselines: crate::protocols::recognition_probes::Baselines,
+    /// When asked for, the two baselines on each of the selection's validation folds (in the order of
+    /// [`validation_folds`]); else empty.
+    validation_baselines: Vec<crate::protocols::recognition_probes::Baselines>,
 }
 
 /// One split: each architecture's candidates chosen on the training subjects only (at most
@@ -418,12 +421,15 @@ struct SplitRun {
 /// architectures' trainings in one pool (no core waits for A's last fold; only the better half of the
 /// candidates on the first fold go on), then the chosen ones trained on every training subject and
 /// tested, the baselines beside them.
+/// With `validation_baselines` the baselines also run on each of the selection's validation folds,
+/// beside the final trainings.
 fn run_split(
     progress: &dyn SelectionProgress,
     grids: &[(&'static str, Vec<Candidate>)],
     classes: &[String],
     train: &[&LabelledSequence],
     test: &[&LabelledSequence],
+    validation_baselines: bool,
 ) -> Result<SplitRun> {
     let selections = select_many(
         progress,
@@ -443,15 +449,21 @@ fn run_split(
         .collect();
     // The chosen candidates as validated (with their mirrored training copies when they ask for them),
     // both architectures at once, and beside them the baselines (a core would otherwise wait for A).
+    let folds = if validation_baselines {
+        validation_folds(&subjects(train), SELECTION_FOLDS)
+    } else {
+        Vec::new()
+    };
     progress.stage(
         &format!(
             "the chosen architectures trained and tested, and the baselines (frame 5-NN over {} \
-             training sequences, the sequence logistic regression)",
-            train.len()
+             training sequences, the sequence logistic regression; then on {} validation folds)",
+            train.len(),
+            folds.len()
         ),
-        chosen.len() + 2,
+        chosen.len() + 2 + 2 * folds.len(),
     );
-    let (finals, baselines) = rayon::join(
+    let (finals, (baselines, on_folds)) = rayon::join(
         || {
             try_parallel_map(&chosen, &|c: &Candidate| {
                 let e = evaluate_candidate(c, classes, train, test);
@@ -459,13 +471,28 @@ fn run_split(
                 Ok(e?)
             })
         },
-        || crate::protocols::recognition_probes::compute_baselines(progress, classes, train, test),
+        || {
+            let baselines = crate::protocols::recognition_probes::compute_baselines(
+                progress, classes, train, test,
+            );
+            let on_folds = try_parallel_map(&folds, &|left_out: &Vec<u32>| {
+                let (inner_train, inner_test) = split_by(train, |s| left_out.contains(&s));
+                crate::protocols::recognition_probes::compute_baselines(
+                    progress,
+                    classes,
+                    &inner_train,
+                    &inner_test,
+                )
+            });
+            (baselines, on_folds)
+        },
     );
     Ok(SplitRun {
         selections,
         chosen,
         finals: finals?,
         baselines: baselines?,
+        validation_baselines: on_folds?,
     })
 }
 
@@ -575,7 +602,8 @@ pub(super) fn cross_subject(
         chosen,
         finals,
         baselines,
-    } = run_split(ctx, &grids, &data.classes, &train, &test)?;
+        validation_baselines,
+    } = run_split(ctx, &grids, &data.classes, &train, &test, true)?;
     let errors = error_lines(
         &prose,
         &grids
@@ -636,8 +664,13 @@ pub(super) fn cross_subject(
     }
     let (baselines, note, baseline_json) = baselines?;
     let table = results_table(table, baselines);
-    let (validation, validation_row, validation_json) =
-        validation_comparison(ctx, &prose, &grids, &selections, &data.classes, &train)?;
+    let (validation, validation_row, validation_json) = validation_comparison(
+        &prose,
+        &grids,
+        &selections,
+        &validation_folds(&persons, SELECTION_FOLDS),
+        &validation_baselines,
+    )?;
     let mut validation_row = validation_row;
     validation_row.push(("data", data.source.clone()));
     let mut row = prose.summary_row("validation-baselines", &validation_row)?;
@@ -667,33 +700,16 @@ pub(super) fn cross_subject(
 type SummaryValues = Vec<(&'static str, String)>;
 
 /// The chosen candidates' validation scores beside the baselines on the same validation folds of the
-/// training subjects ([`validation_folds`] of [`SELECTION_FOLDS`]): a comparison on more subjects than
-/// the test split holds, with the test subjects out of it. The text, the summary row's values (but its
-/// data) and the JSON.
+/// training subjects (`folds`, [`validation_folds`] of [`SELECTION_FOLDS`]; `per_fold` the baselines on
+/// each, [`run_split`]'s): a comparison on more subjects than the test split holds, with the test
+/// subjects out of it. The text, the summary row's values (but its data) and the JSON.
 fn validation_comparison(
-    ctx: &Context,
     prose: &Prose,
     grids: &[(&'static str, Vec<Candidate>)],
     selections: &[hierarchy::select::Selection],
-    classes: &[String],
-    train: &[&LabelledSequence],
+    folds: &[Vec<u32>],
+    per_fold: &[crate::protocols::recognition_probes::Baselines],
 ) -> Result<(String, SummaryValues, serde_json::Value)> {
-    let folds = validation_folds(&subjects(train), SELECTION_FOLDS);
-    ctx.stage(
-        "the baselines on the selection's validation folds",
-        folds.len(),
-    );
-    let per_fold = try_parallel_map(&folds, &|left_out: &Vec<u32>| {
-        let (inner_train, inner_test) = split_by(train, |s| left_out.contains(&s));
-        let b = crate::protocols::recognition_probes::compute_baselines(
-            &(),
-            classes,
-            &inner_train,
-            &inner_test,
-        );
-        ctx.advance();
-        b
-    })?;
     let n = per_fold.len().max(1) as f64;
     let mean = |f: &dyn Fn(&crate::protocols::recognition_probes::Baselines) -> f64| {
         per_fold.iter().map(f).sum::<f64>() / n
@@ -995,7 +1011,7 @@ pub(super) fn leave_one_subject_out(
             ctx,
             fold: format!("fold {subject}"),
         };
-        let run = run_split(&progress, &grids, classes, &train, &test);
+        let run = run_split(&progress, &grids, classes, &train, &test, false);
         ctx.advance();
         run
     })?;
