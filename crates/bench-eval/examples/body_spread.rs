@@ -15,35 +15,10 @@ use ndarray::Array2;
 
 mod shared;
 
-/// Torso-scaled 39 values, the hands minus the head (6) and 13 joint speeds over 5 frames.
-fn base(p: &Array2<f64>) -> Array2<f64> {
-    let t = hierarchy::scaling::torso_scaled(p.view());
-    let n = t.nrows();
-    let mut out = Array2::zeros((n, 39 + 6 + 13));
-    for i in 0..n {
-        for j in 0..39 {
-            out[[i, j]] = t[[i, j]];
-        }
-        for (k, hand) in [5usize, 8].into_iter().enumerate() {
-            for c in 0..3 {
-                out[[i, 39 + 3 * k + c]] = t[[i, 3 * hand + c]] - t[[i, c]];
-            }
-        }
-        let f = i.saturating_sub(5);
-        for j in 0..13 {
-            let d: f64 = (0..3)
-                .map(|c| (t[[i, 3 * j + c]] - t[[f, 3 * j + c]]).powi(2))
-                .sum();
-            out[[i, 45 + j]] = d.sqrt();
-        }
-    }
-    out
-}
-
 /// The base frame with, for each of the torso-scaled columns `cols`, a statistic of the last `w`
 /// frames (the frame itself included): the standard deviation, or the range (max - min).
 fn with_window(p: &Array2<f64>, cols: &[usize], w: usize, range: bool) -> Array2<f64> {
-    let b = base(p);
+    let b = shared::candidate_frame(p);
     let n = b.nrows();
     let d = b.ncols();
     let mut out = Array2::zeros((n, d + cols.len()));
@@ -69,16 +44,15 @@ fn main() -> anyhow::Result<()> {
     let ctx = Context::exploration();
     let which = std::env::var("DATA").unwrap_or_else(|_| "ui-prmd".into());
     let (classes, seqs) = shared::training_sequences(&ctx, &which)?;
-    let folds: Vec<Vec<u32>> = if which == "cad60" {
-        vec![vec![1], vec![2], vec![3]]
-    } else {
-        vec![vec![1, 4, 7]]
-    };
+    let folds = shared::folds_of(&which, &[&[1, 4, 7]]);
     let hands: Vec<usize> = vec![15, 16, 17, 24, 25, 26];
     let body: Vec<usize> = (0..39).collect();
     type Encode = Box<dyn Fn(&Array2<f64>) -> Array2<f64>>;
     let encodings: Vec<(String, Encode)> = vec![
-        ("base (what the hierarchy reads)".into(), Box::new(base)),
+        (
+            "base (what the hierarchy reads)".into(),
+            Box::new(shared::candidate_frame),
+        ),
         ("+ hand spread 15".into(), {
             let h = hands.clone();
             Box::new(move |p| with_window(p, &h, 15, false))

@@ -7,34 +7,25 @@
 //!
 //! `SOM_DATASETS=... cargo run --release -p bench-eval --example feet_features`
 
-use bench_eval::protocols::recognition::{prepare as prepare_joints, Encoding};
 use datasets::Sequence;
 use hierarchy::select::LabelledSequence;
 use ndarray::Array2;
 
 mod shared;
 
-/// The first of `names` the layout has.
-fn joint(layout: features::Layout, names: &[&str]) -> anyhow::Result<usize> {
-    names
-        .iter()
-        .find_map(|n| layout.joint_index(n))
-        .ok_or_else(|| anyhow::anyhow!("layout {} has none of {names:?}", layout.name()))
-}
-
-/// The 39 values, and the 45 with both feet (relative to the hip centre; a missing foot value keeps the
-/// frame before's, 0 at the start).
-fn encodings(s: &Sequence) -> anyhow::Result<(Array2<f64>, Array2<f64>)> {
+/// The 45 values with both feet: the 39, then the feet relative to the hip centre (a missing foot value
+/// keeps the frame before's, 0 at the start).
+fn feet(s: &Sequence) -> anyhow::Result<Array2<f64>> {
     let sk = s.skeleton()?;
     let base = features::encode::recognition_joints(&sk)?;
     let l = sk.layout();
-    let lf = joint(l, &["left_ankle", "ankle_left", "left_foot", "foot_left"])?;
-    let rf = joint(
+    let lf = shared::joint(l, &["left_ankle", "ankle_left", "left_foot", "foot_left"])?;
+    let rf = shared::joint(
         l,
         &["right_ankle", "ankle_right", "right_foot", "foot_right"],
     )?;
-    let lh = joint(l, &["left_hip", "hip_left", "left_upper_leg"])?;
-    let rh = joint(l, &["right_hip", "hip_right", "right_upper_leg"])?;
+    let lh = shared::joint(l, &["left_hip", "hip_left", "left_upper_leg"])?;
+    let rh = shared::joint(l, &["right_hip", "hip_right", "right_upper_leg"])?;
     let p = sk.positions();
     let n = base.nrows();
     let mut out = Array2::zeros((n, 45));
@@ -54,7 +45,7 @@ fn encodings(s: &Sequence) -> anyhow::Result<(Array2<f64>, Array2<f64>)> {
             }
         }
     }
-    Ok((base, out))
+    Ok(out)
 }
 
 /// Every value of a frame divided by the neck's distance from the hip centre (what
@@ -82,60 +73,23 @@ fn run(
         ("torso 39", false, true),
         ("torso 39 + feet", true, true),
     ] {
-        let prepared: Vec<LabelledSequence> = seqs
-            .iter()
-            .map(|(s, feet)| {
-                let p = if use_feet {
-                    feet.clone()
-                } else {
-                    s.poses.clone()
-                };
-                let p = if scale { torso(&p) } else { p };
-                LabelledSequence {
-                    poses: p,
-                    ..s.clone()
-                }
-            })
-            .collect();
-        let (f, acc) = shared::frame_knn_over_folds(classes, &prepared, folds)?;
+        let (f, acc) = shared::knn_beside(classes, seqs, folds, &|s, feet| {
+            let p = if use_feet {
+                feet.clone()
+            } else {
+                s.poses.clone()
+            };
+            if scale {
+                torso(&p)
+            } else {
+                p
+            }
+        })?;
         println!("{name}, {enc}: F per frame {f:.1}, sequence accuracy {acc:.1}");
     }
     Ok(())
 }
 
-/// The class names and, per sequence, its 39-value encoding and its 45 values with the feet.
-type Prepared = (Vec<String>, Vec<(LabelledSequence, Array2<f64>)>);
-
-fn prepare(
-    sequences: &[Sequence],
-    keep: &dyn Fn(&str) -> bool,
-    subject_ok: &dyn Fn(u32) -> bool,
-) -> anyhow::Result<Prepared> {
-    // The classes, labels and 39 values are the protocols' own; the feet are added beside them.
-    let (classes, base) = prepare_joints(sequences, Encoding::Joints, keep)?;
-    let mut out = Vec::new();
-    for b in base.into_iter().filter(|b| subject_ok(b.subject)) {
-        let s = sequences
-            .iter()
-            .find(|s| s.id == b.id)
-            .expect("prepare keeps the ids");
-        let (_, feet) = encodings(s)?;
-        out.push((b, feet));
-    }
-    Ok((classes, out))
-}
-
 fn main() -> anyhow::Result<()> {
-    let root = datasets::dataset_root().ok_or_else(|| anyhow::anyhow!("SOM_DATASETS"))?;
-    let cad = datasets::cad60::load(&root.join("cad60"))?;
-    let (c, s) = prepare(
-        &cad.sequences,
-        &|l| l != "still" && !l.eq_ignore_ascii_case("unlabeled"),
-        &|p| p != 4,
-    )?;
-    run("CAD-60 persons 1-3", &c, &s, &[vec![1], vec![2], vec![3]])?;
-    let ui = datasets::ui_prmd::load(&root.join("ui-prmd"))?;
-    let (c, s) = prepare(&ui.sequences, &|_| true, &|p| p < 8)?;
-    run("UI-PRMD subjects 1-7", &c, &s, &[vec![1, 4, 7]])?;
-    Ok(())
+    shared::on_both_beside(&feet, &run)
 }

@@ -67,11 +67,7 @@ fn main() -> anyhow::Result<()> {
         .collect::<Result<_, _>>()?;
     let w: usize = std::env::var("W").unwrap_or_else(|_| "61".into()).parse()?;
     let (classes, seqs) = shared::training_sequences(&ctx, &which)?;
-    let folds: Vec<Vec<u32>> = if which == "cad60" {
-        vec![vec![1], vec![2], vec![3]]
-    } else {
-        vec![vec![1, 4, 7]]
-    };
+    let folds = shared::folds_of(&which, &[&[1, 4, 7]]);
     let warps: Vec<f64> = match std::env::var("WARP") {
         Ok(v) if !v.trim().is_empty() => v
             .split(',')

@@ -71,11 +71,7 @@ fn main() -> anyhow::Result<()> {
     let ctx = Context::exploration();
     let which = std::env::var("DATA").unwrap_or_else(|_| "ui-prmd".into());
     let (classes, seqs) = shared::training_sequences(&ctx, &which)?;
-    let folds: Vec<Vec<u32>> = if which == "cad60" {
-        vec![vec![1], vec![2], vec![3]]
-    } else {
-        vec![vec![1, 4, 7], vec![2, 5], vec![3, 6]]
-    };
+    let folds = shared::folds_of(&which, &[&[1, 4, 7], &[2, 5], &[3, 6]]);
     let cand = shared::spec_candidate()?;
     let c = classes.len();
     let held: Vec<Vec<Held>> = folds

@@ -133,8 +133,10 @@ pub(super) fn split_protocol(
         },
         || {
             try_parallel_map(baseline_folds, &|held: &Vec<u32>| {
-                let (tr, te): (Vec<&LabelledSequence>, Vec<&LabelledSequence>) =
-                    all.iter().copied().partition(|x| !held.contains(&x.subject));
+                let (tr, te): (Vec<&LabelledSequence>, Vec<&LabelledSequence>) = all
+                    .iter()
+                    .copied()
+                    .partition(|x| !held.contains(&x.subject));
                 let b = crate::protocols::recognition_probes::compute_baselines(
                     &(),
                     &data.classes,
