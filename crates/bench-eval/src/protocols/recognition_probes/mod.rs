@@ -376,9 +376,82 @@ pub fn measure_baselines(
     compute_baselines(ctx, classes, train, test)
 }
 
+/// The most baselines [`compute_baselines`] remembers (each a few confusion matrices; the least recently
+/// used leaves first).
+const REMEMBERED_BASELINES: usize = 64;
+
+/// Baselines computed in this process, by the digest of their inputs ([`baseline_key`]).
+static BASELINES: std::sync::Mutex<Vec<([u8; 32], Baselines)>> = std::sync::Mutex::new(Vec::new());
+
+/// The SHA-256 digest of everything the baselines read: the class names and, of every training and test
+/// sequence, its id, subject, label and the bits of its poses.
+fn baseline_key(
+    classes: &[String],
+    train: &[&LabelledSequence],
+    test: &[&LabelledSequence],
+) -> [u8; 32] {
+    use sha2::{Digest, Sha256};
+    let mut h = Sha256::new();
+    h.update((classes.len() as u64).to_le_bytes());
+    for c in classes {
+        h.update((c.len() as u64).to_le_bytes());
+        h.update(c.as_bytes());
+    }
+    for part in [train, test] {
+        h.update((part.len() as u64).to_le_bytes());
+        for s in part {
+            h.update((s.id.len() as u64).to_le_bytes());
+            h.update(s.id.as_bytes());
+            h.update(s.subject.to_le_bytes());
+            h.update(s.label.to_le_bytes());
+            h.update((s.poses.nrows() as u64).to_le_bytes());
+            h.update((s.poses.ncols() as u64).to_le_bytes());
+            let mut bytes = Vec::with_capacity(s.poses.len() * 8);
+            for &v in s.poses.iter() {
+                bytes.extend_from_slice(&v.to_bits().to_le_bytes());
+            }
+            h.update(&bytes);
+        }
+    }
+    h.finalize().into()
+}
+
 /// [`measure_baselines`] as two units of `progress`'s current stage (no stage of its own): to run beside
-/// other work of a protocol.
+/// other work of a protocol. The baselines are deterministic, so the same inputs give the same result:
+/// it is remembered (at most [`REMEMBERED_BASELINES`]), and the protocols that measure them on the same
+/// split as another (the two CAD-60 architectures, GWR against GNG on the chapter split) reuse it.
 pub fn compute_baselines(
+    progress: &dyn hierarchy::select::SelectionProgress,
+    classes: &[String],
+    train: &[&LabelledSequence],
+    test: &[&LabelledSequence],
+) -> Result<Baselines> {
+    let key = baseline_key(classes, train, test);
+    let remembered = |k: &[u8; 32]| {
+        let mut m = BASELINES.lock().unwrap_or_else(|e| e.into_inner());
+        let i = m.iter().position(|(x, _)| x == k)?;
+        let e = m.remove(i);
+        m.push(e.clone());
+        Some(e.1)
+    };
+    if let Some(b) = remembered(&key) {
+        progress.advance();
+        progress.advance();
+        return Ok(b);
+    }
+    let b = computed_baselines(progress, classes, train, test)?;
+    let mut m = BASELINES.lock().unwrap_or_else(|e| e.into_inner());
+    if !m.iter().any(|(x, _)| *x == key) {
+        m.push((key, b.clone()));
+        if m.len() > REMEMBERED_BASELINES {
+            m.remove(0);
+        }
+    }
+    Ok(b)
+}
+
+/// [`compute_baselines`] without the memory.
+fn computed_baselines(
     progress: &dyn hierarchy::select::SelectionProgress,
     classes: &[String],
     train: &[&LabelledSequence],
@@ -482,6 +555,53 @@ fn pct(v: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The remembered baselines are the computed ones, and other inputs are computed anew.
+    #[test]
+    fn remembered_baselines_equal_computed_ones_and_are_keyed_by_the_inputs() {
+        let classes = vec!["a".to_string(), "b".to_string()];
+        let seq = |subject: u32, label: u32, k: usize| LabelledSequence {
+            id: format!("s{subject}-{label}-{k}"),
+            subject,
+            label,
+            poses: Array2::from_shape_fn((12, 6), |(t, j)| {
+                let wobble = ((t * 7 + j * 3 + k + subject as usize) % 5) as f64 * 0.1;
+                label as f64 * 2.0 + j as f64 * 0.25 + wobble
+            }),
+        };
+        let all: Vec<LabelledSequence> = (1..=4)
+            .flat_map(|s| (0..2).flat_map(move |l| (0..2).map(move |k| seq(s, l, k))))
+            .collect();
+        let train: Vec<&LabelledSequence> = all.iter().filter(|s| s.subject < 4).collect();
+        let test: Vec<&LabelledSequence> = all.iter().filter(|s| s.subject == 4).collect();
+        let plain = computed_baselines(&(), &classes, &train, &test).unwrap();
+        let first = compute_baselines(&(), &classes, &train, &test).unwrap();
+        let again = compute_baselines(&(), &classes, &train, &test).unwrap();
+        for b in [&first, &again] {
+            assert_eq!(b.frame_confusion, plain.frame_confusion);
+            assert_eq!(b.sequence_confusion, plain.sequence_confusion);
+            assert_eq!(b.linear_confusion, plain.linear_confusion);
+            assert_eq!(b.alpha.to_bits(), plain.alpha.to_bits());
+        }
+        // One test sequence fewer: its frames and sequences are counted, not the full set's.
+        let fewer = compute_baselines(&(), &classes, &train, &test[1..]).unwrap();
+        assert_eq!(
+            fewer.sequence_confusion.metrics().samples,
+            test.len() as u64 - 1
+        );
+        assert_eq!(
+            fewer.frame_confusion.metrics().samples,
+            12 * (test.len() as u64 - 1)
+        );
+        assert_ne!(
+            baseline_key(&classes, &train, &test),
+            baseline_key(&classes, &train, &test[1..])
+        );
+        assert_ne!(
+            baseline_key(&classes, &train, &test),
+            baseline_key(&classes, &test, &train)
+        );
+    }
 
     /// Every placeholder of prose/recognition-probes.toml is given a value and every value is used.
     #[test]
