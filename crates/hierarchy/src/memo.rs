@@ -135,6 +135,28 @@ fn digest(
     h.finalize().into()
 }
 
+/// The SHA-256 digest of labelled sequences, in order: of each its id, subject, label, shape and the bits
+/// of every pose value. The key of anything computed from them (an evaluation's test sequences here,
+/// the protocols' baselines).
+pub fn sequences_digest(seqs: &[&LabelledSequence]) -> [u8; 32] {
+    let mut h = Sha256::new();
+    h.update((seqs.len() as u64).to_le_bytes());
+    for s in seqs {
+        h.update((s.id.len() as u64).to_le_bytes());
+        h.update(s.id.as_bytes());
+        h.update(s.subject.to_le_bytes());
+        h.update(s.label.to_le_bytes());
+        h.update((s.poses.nrows() as u64).to_le_bytes());
+        h.update((s.poses.ncols() as u64).to_le_bytes());
+        let mut bytes = Vec::with_capacity(s.poses.len() * 8);
+        for &v in s.poses.iter() {
+            bytes.extend_from_slice(&v.to_bits().to_le_bytes());
+        }
+        h.update(&bytes);
+    }
+    h.finalize().into()
+}
+
 /// [`evaluate`](crate::select::evaluate_readouts)'s scores through the memo: `evaluate` (which trains
 /// `config` on `seqs` and tests on `test` with `readouts`) runs only when the same evaluation is not
 /// remembered. With the memo off, a plain call.
@@ -158,17 +180,7 @@ pub fn evaluations_memoised(
             h.update((k as u64).to_le_bytes());
             h.update((w as u64).to_le_bytes());
         }
-        h.update((test.len() as u64).to_le_bytes());
-        for s in test {
-            h.update(u64::from(s.label).to_le_bytes());
-            h.update((s.poses.nrows() as u64).to_le_bytes());
-            h.update((s.poses.ncols() as u64).to_le_bytes());
-            let mut bytes = Vec::with_capacity(s.poses.len() * 8);
-            for &v in s.poses.iter() {
-                bytes.extend_from_slice(&v.to_bits().to_le_bytes());
-            }
-            h.update(&bytes);
-        }
+        h.update(sequences_digest(test));
         <[u8; 32]>::from(h.finalize())
     };
     let found = {

@@ -397,22 +397,8 @@ fn baseline_key(
         h.update((c.len() as u64).to_le_bytes());
         h.update(c.as_bytes());
     }
-    for part in [train, test] {
-        h.update((part.len() as u64).to_le_bytes());
-        for s in part {
-            h.update((s.id.len() as u64).to_le_bytes());
-            h.update(s.id.as_bytes());
-            h.update(s.subject.to_le_bytes());
-            h.update(s.label.to_le_bytes());
-            h.update((s.poses.nrows() as u64).to_le_bytes());
-            h.update((s.poses.ncols() as u64).to_le_bytes());
-            let mut bytes = Vec::with_capacity(s.poses.len() * 8);
-            for &v in s.poses.iter() {
-                bytes.extend_from_slice(&v.to_bits().to_le_bytes());
-            }
-            h.update(&bytes);
-        }
-    }
+    h.update(hierarchy::memo::sequences_digest(train));
+    h.update(hierarchy::memo::sequences_digest(test));
     h.finalize().into()
 }
 
