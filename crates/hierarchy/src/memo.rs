@@ -36,6 +36,53 @@ use crate::{
 /// on its test split too. An entry holds a few confusion matrices a readout (a few hundred kB at most).
 pub const EVALUATIONS_PER_MODEL: usize = 8;
 
+/// Values by a 32-byte key, the most recently used last: what the memos here (and the protocols'
+/// remembered baselines) keep. Lookups are a linear scan, fine for the few dozen entries kept.
+#[derive(Debug)]
+pub struct Recent<T> {
+    entries: VecDeque<([u8; 32], T)>,
+}
+
+impl<T: Clone> Recent<T> {
+    /// Nothing remembered (usable in a `static`).
+    pub const fn new() -> Self {
+        Recent {
+            entries: VecDeque::new(),
+        }
+    }
+
+    /// The value under `key`, which becomes the most recently used.
+    pub fn get(&mut self, key: &[u8; 32]) -> Option<T> {
+        let i = self.entries.iter().position(|(k, _)| k == key)?;
+        let e = self.entries.remove(i).expect("a position of the list");
+        let value = e.1.clone();
+        self.entries.push_back(e);
+        Some(value)
+    }
+
+    /// Remembers `value` under `key` (unless a value is there already: equal keys are equal values),
+    /// then forgets the least recently used beyond `capacity` (0 keeps nothing).
+    pub fn put(&mut self, key: [u8; 32], value: T, capacity: usize) {
+        if capacity > 0 && !self.entries.iter().any(|(k, _)| *k == key) {
+            self.entries.push_back((key, value));
+        }
+        self.truncate(capacity);
+    }
+
+    /// Forgets the least recently used beyond `capacity`.
+    pub fn truncate(&mut self, capacity: usize) {
+        while self.entries.len() > capacity {
+            self.entries.pop_front();
+        }
+    }
+}
+
+impl<T: Clone> Default for Recent<T> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 /// A remembered training: the model, its report, and the seconds the training took.
 type Entry = Arc<(Hierarchy, TrainingReport, f64)>;
 
@@ -44,8 +91,8 @@ type Scores = Arc<Vec<Evaluation>>;
 
 struct Memo {
     capacity: usize,
-    entries: VecDeque<([u8; 32], Entry)>,
-    evaluations: VecDeque<([u8; 32], Scores)>,
+    entries: Recent<Entry>,
+    evaluations: Recent<Scores>,
     hits: u64,
     misses: u64,
     evaluation_hits: u64,
@@ -53,8 +100,8 @@ struct Memo {
 
 static MEMO: Mutex<Memo> = Mutex::new(Memo {
     capacity: 0,
-    entries: VecDeque::new(),
-    evaluations: VecDeque::new(),
+    entries: Recent::new(),
+    evaluations: Recent::new(),
     hits: 0,
     misses: 0,
     evaluation_hits: 0,
@@ -69,12 +116,8 @@ fn memo() -> std::sync::MutexGuard<'static, Memo> {
 pub fn set_capacity(models: usize) {
     let mut m = memo();
     m.capacity = models;
-    while m.entries.len() > models {
-        m.entries.pop_front();
-    }
-    while m.evaluations.len() > models * EVALUATIONS_PER_MODEL {
-        m.evaluations.pop_front();
-    }
+    m.entries.truncate(models);
+    m.evaluations.truncate(models * EVALUATIONS_PER_MODEL);
 }
 
 /// Trainings served from the memo and trainings run, since the process started.
@@ -185,15 +228,9 @@ pub fn evaluations_memoised(
     };
     let found = {
         let mut m = memo();
-        match m.evaluations.iter().position(|(k, _)| *k == key) {
-            Some(i) => {
-                let e = m.evaluations.remove(i).expect("a position of the list");
-                m.evaluations.push_back(e.clone());
-                m.evaluation_hits += 1;
-                Some(e.1)
-            }
-            None => None,
-        }
+        let e = m.evaluations.get(&key);
+        m.evaluation_hits += u64::from(e.is_some());
+        e
     };
     if let Some(e) = found {
         return Ok((*e).clone());
@@ -201,12 +238,7 @@ pub fn evaluations_memoised(
     let e: Scores = Arc::new(evaluate()?);
     let mut m = memo();
     let keep = m.capacity * EVALUATIONS_PER_MODEL;
-    if keep > 0 && !m.evaluations.iter().any(|(k, _)| *k == key) {
-        m.evaluations.push_back((key, e.clone()));
-        while m.evaluations.len() > keep {
-            m.evaluations.pop_front();
-        }
-    }
+    m.evaluations.put(key, e.clone(), keep);
     Ok((*e).clone())
 }
 
@@ -229,15 +261,9 @@ pub fn train_memoised(
     let key = digest(config, classes, seqs);
     let found = {
         let mut m = memo();
-        match m.entries.iter().position(|(k, _)| *k == key) {
-            Some(i) => {
-                let e = m.entries.remove(i).expect("a position of the list");
-                m.entries.push_back(e.clone());
-                m.hits += 1;
-                Some(e.1)
-            }
-            None => None,
-        }
+        let e = m.entries.get(&key);
+        m.hits += u64::from(e.is_some());
+        e
     };
     let entry = match found {
         Some(e) => e,
@@ -247,12 +273,8 @@ pub fn train_memoised(
             let e: Entry = Arc::new(train()?);
             let mut m = memo();
             m.misses += 1;
-            if m.capacity > 0 && !m.entries.iter().any(|(k, _)| *k == key) {
-                m.entries.push_back((key, e.clone()));
-                while m.entries.len() > m.capacity {
-                    m.entries.pop_front();
-                }
-            }
+            let capacity = m.capacity;
+            m.entries.put(key, e.clone(), capacity);
             e
         }
     };
@@ -263,4 +285,27 @@ pub fn train_memoised(
     model.config.sequence_vote = config.sequence_vote;
     debug_assert_eq!(&model.config, config);
     Ok((model, report.clone(), *seconds))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Recent;
+
+    #[test]
+    fn recent_forgets_the_least_recently_used_and_keeps_the_first_value_of_a_key() {
+        let key = |b: u8| [b; 32];
+        let mut r = Recent::new();
+        r.put(key(1), "one", 2);
+        r.put(key(2), "two", 2);
+        assert_eq!(r.get(&key(1)), Some("one"), "1 is now the most recent");
+        r.put(key(3), "three", 2);
+        assert_eq!(r.get(&key(2)), None, "2 was the least recently used");
+        assert_eq!(r.get(&key(1)), Some("one"));
+        r.put(key(1), "other", 2);
+        assert_eq!(r.get(&key(1)), Some("one"), "an equal key keeps its value");
+        r.truncate(0);
+        assert_eq!(r.get(&key(1)), None);
+        r.put(key(4), "four", 0);
+        assert_eq!(r.get(&key(4)), None, "capacity 0 keeps nothing");
+    }
 }

@@ -381,7 +381,8 @@ pub fn measure_baselines(
 const REMEMBERED_BASELINES: usize = 64;
 
 /// Baselines computed in this process, by the digest of their inputs ([`baseline_key`]).
-static BASELINES: std::sync::Mutex<Vec<([u8; 32], Baselines)>> = std::sync::Mutex::new(Vec::new());
+static BASELINES: std::sync::Mutex<hierarchy::memo::Recent<Baselines>> =
+    std::sync::Mutex::new(hierarchy::memo::Recent::new());
 
 /// The SHA-256 digest of everything the baselines read: the class names and, of every training and test
 /// sequence, its id, subject, label and the bits of its poses.
@@ -413,26 +414,15 @@ pub fn compute_baselines(
     test: &[&LabelledSequence],
 ) -> Result<Baselines> {
     let key = baseline_key(classes, train, test);
-    let remembered = |k: &[u8; 32]| {
-        let mut m = BASELINES.lock().unwrap_or_else(|e| e.into_inner());
-        let i = m.iter().position(|(x, _)| x == k)?;
-        let e = m.remove(i);
-        m.push(e.clone());
-        Some(e.1)
-    };
-    if let Some(b) = remembered(&key) {
+    let memo = || BASELINES.lock().unwrap_or_else(|e| e.into_inner());
+    let remembered = memo().get(&key);
+    if let Some(b) = remembered {
         progress.advance();
         progress.advance();
         return Ok(b);
     }
     let b = computed_baselines(progress, classes, train, test)?;
-    let mut m = BASELINES.lock().unwrap_or_else(|e| e.into_inner());
-    if !m.iter().any(|(x, _)| *x == key) {
-        m.push((key, b.clone()));
-        if m.len() > REMEMBERED_BASELINES {
-            m.remove(0);
-        }
-    }
+    memo().put(key, b.clone(), REMEMBERED_BASELINES);
     Ok(b)
 }
 
