@@ -15,6 +15,10 @@ use crate::skeleton::{check_frame, SkeletonSequence};
 /// Number of values of a hip-relative pose: 13 joints x (x, y, z).
 pub const POSE_DIM: usize = 3 * COMMON13.len();
 
+/// Number of values of a hip-relative pose with the feet ([`recognition_joints_with_feet`]): the 13
+/// common joints, then the left and the right foot.
+pub const FEET_POSE_DIM: usize = POSE_DIM + 6;
+
 /// Torso lengths below this (in the sequence's units) cannot be normalised by.
 const MIN_TORSO_LENGTH: f64 = 1e-9;
 
@@ -117,6 +121,56 @@ pub fn recognition_joints(seq: &SkeletonSequence) -> Result<Array2<f64>> {
     hip_relative(&filled, PoseScaling::None)
 }
 
+/// [`recognition_joints`] with both feet appended, `(frames, 45)`: the 39 values, then the left and
+/// the right foot ([`Layout::feet`]: the ankles where the layout has them), relative to the same hip
+/// centre, missing values filled by the same policy. The 13 common joints keep their places, so
+/// everything that reads them (the torso scaling, the head-relative hands, the mirror) reads these
+/// frames too. An error for a layout without feet.
+pub fn recognition_joints_with_feet(seq: &SkeletonSequence) -> Result<Array2<f64>> {
+    let layout = seq.layout();
+    let [left, right] = layout.feet().ok_or(FeatureError::NoFeet { layout })?;
+    let filled = crate::missing::fill_missing(seq, &crate::missing::RECOGNITION)?;
+    let joints = hip_relative(&filled, PoseScaling::None)?;
+    let map = layout.to_common13();
+    let mut out = Array2::zeros((seq.frames(), FEET_POSE_DIM));
+    out.slice_mut(ndarray::s![.., ..POSE_DIM]).assign(&joints);
+    for t in 0..seq.frames() {
+        let frame = filled.positions().index_axis(Axis(0), t);
+        let hip = (&frame.row(map[common::LEFT_HIP]) + &frame.row(map[common::RIGHT_HIP])) * 0.5;
+        for (k, foot) in [left, right].into_iter().enumerate() {
+            for c in 0..3 {
+                out[[t, POSE_DIM + 3 * k + c]] = frame[[foot, c]] - hip[c];
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// One frame as a recognition model reads it, live: [`hip_relative_frame`] (unscaled), with both feet
+/// appended relative to the same hip centre when `with_feet` (the frame of
+/// [`recognition_joints_with_feet`], without its hold-last fill, which needs the frames before).
+pub fn recognition_frame(
+    frame: ArrayView2<'_, f64>,
+    layout: Layout,
+    with_feet: bool,
+) -> Result<Array1<f64>> {
+    let pose = hip_relative_frame(frame, layout, PoseScaling::None)?;
+    if !with_feet {
+        return Ok(pose);
+    }
+    let [left, right] = layout.feet().ok_or(FeatureError::NoFeet { layout })?;
+    let map = layout.to_common13();
+    let hip = (&frame.row(map[common::LEFT_HIP]) + &frame.row(map[common::RIGHT_HIP])) * 0.5;
+    let mut out = Array1::zeros(FEET_POSE_DIM);
+    out.slice_mut(ndarray::s![..POSE_DIM]).assign(&pose);
+    for (k, foot) in [left, right].into_iter().enumerate() {
+        for c in 0..3 {
+            out[POSE_DIM + 3 * k + c] = frame[[foot, c]] - hip[c];
+        }
+    }
+    Ok(out)
+}
+
 /// Motion: differences of consecutive rows. Input `(frames, dims)`, output `(frames - 1, dims)` (zero rows for
 /// fewer than two frames), row `i` = `x[i + 1] - x[i]`. Output row `i` is thus aligned with input frame `i + 1`
 /// (the chapter's M_t = P_t - P_{t-1}); pair it with rows `1..` of the poses, as [`pose_and_motion`] does.
@@ -154,19 +208,23 @@ pub fn pose_rows_to_positions(poses: ArrayView2<'_, f64>) -> Result<Array3<f64>>
     Ok(Array3::from_shape_vec((frames, 13, 3), data).expect("39 = 13 x 3"))
 }
 
-/// The left-right mirror image of a 39-value hip-relative joint sequence: x negated (a reflection of the
-/// scene in the camera's y-z plane) and the left and right joints swapped, so a right-handed performance
-/// becomes a left-handed one (CAD-60 has one left-handed person). Other widths are returned unchanged.
+/// The left-right mirror image of a 39-value hip-relative joint sequence (or a 45-value one with the
+/// feet): x negated (a reflection of the scene in the camera's y-z plane) and the left and right joints
+/// swapped, so a right-handed performance becomes a left-handed one (CAD-60 has one left-handed person).
+/// Other widths are returned unchanged.
 pub fn mirrored(poses: &Array2<f64>) -> Array2<f64> {
-    if poses.ncols() != 39 {
-        return poses.clone();
-    }
     // COMMON13: head, neck, torso, l-shoulder, l-elbow, l-hand, r-shoulder, r-elbow, r-hand, l-hip, l-knee,
-    // r-hip, r-knee.
-    const SWAP: [usize; 13] = [0, 1, 2, 6, 7, 8, 3, 4, 5, 11, 12, 9, 10];
+    // r-hip, r-knee; then, with the feet, l-foot, r-foot.
+    const SWAP: [usize; 15] = [0, 1, 2, 6, 7, 8, 3, 4, 5, 11, 12, 9, 10, 14, 13];
+    let joints = match poses.ncols() {
+        POSE_DIM => 13,
+        FEET_POSE_DIM => 15,
+        _ => return poses.clone(),
+    };
+    let swap = &SWAP[..joints];
     let mut out = Array2::zeros(poses.raw_dim());
     for (t, row) in poses.outer_iter().enumerate() {
-        for (j, &src) in SWAP.iter().enumerate() {
+        for (j, &src) in swap.iter().enumerate() {
             out[[t, 3 * j]] = -row[3 * src];
             out[[t, 3 * j + 1]] = row[3 * src + 1];
             out[[t, 3 * j + 2]] = row[3 * src + 2];
@@ -193,6 +251,52 @@ mod tests {
         assert_eq!(m[[0, 0]], -poses[[0, 0]]);
         assert_ne!(m, poses);
         assert_eq!(mirrored(&m), poses);
+    }
+
+    #[test]
+    fn the_feet_follow_the_common_joints_relative_to_the_hip_centre_and_swap_in_the_mirror() {
+        use crate::synth::{generate, Action, SynthConfig};
+        for layout in [
+            Layout::Cad60,
+            Layout::MsrAction3d,
+            Layout::KinectV1,
+            Layout::UiPrmd,
+        ] {
+            let config = SynthConfig::single(layout, Action::ALL[0], 3);
+            let s = generate(&config).unwrap().remove(0).skeleton;
+            let with = recognition_joints_with_feet(&s).unwrap();
+            let without = recognition_joints(&s).unwrap();
+            assert_eq!(with.ncols(), FEET_POSE_DIM);
+            assert_eq!(with.slice(ndarray::s![.., ..POSE_DIM]), without);
+            let [l, r] = layout.feet().unwrap();
+            let map = layout.to_common13();
+            let p = s.positions();
+            for c in 0..3 {
+                let hip =
+                    0.5 * (p[[2, map[common::LEFT_HIP], c]] + p[[2, map[common::RIGHT_HIP], c]]);
+                assert!((with[[2, POSE_DIM + c]] - (p[[2, l, c]] - hip)).abs() < 1e-12);
+                assert!((with[[2, POSE_DIM + 3 + c]] - (p[[2, r, c]] - hip)).abs() < 1e-12);
+            }
+            // The left foot sits below the left hip: lower than the hip centre.
+            assert!(with[[2, POSE_DIM + 1]] < with[[2, 3 * common::LEFT_HIP + 1]]);
+            let m = mirrored(&with);
+            assert_eq!(m[[1, POSE_DIM]], -with[[1, POSE_DIM + 3]]);
+            assert_eq!(m[[1, POSE_DIM + 4]], with[[1, POSE_DIM + 1]]);
+            assert_eq!(m.slice(ndarray::s![.., ..POSE_DIM]), mirrored(&without));
+            assert_eq!(mirrored(&m), with);
+            let live = recognition_frame(p.index_axis(Axis(0), 2), layout, true).unwrap();
+            assert_eq!(live.view(), with.row(2));
+            let plain = recognition_frame(p.index_axis(Axis(0), 2), layout, false).unwrap();
+            assert_eq!(plain.view(), without.row(2));
+        }
+        let common = Array3::zeros((2, 13, 3));
+        let s = SkeletonSequence::new(Layout::Common13, common, None).unwrap();
+        assert!(matches!(
+            recognition_joints_with_feet(&s),
+            Err(FeatureError::NoFeet {
+                layout: Layout::Common13
+            })
+        ));
     }
 
     fn cad60_frame_sequence(frames: usize) -> SkeletonSequence {

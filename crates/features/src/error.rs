@@ -24,6 +24,12 @@ pub enum FeatureError {
         /// The shape received.
         got: Vec<usize>,
     },
+    /// An encoding with the feet asked of a layout that has none (the common 13-joint body).
+    #[error("layout {layout:?} has no feet (no ankle or foot joints), so it cannot give the 45-value joints with feet")]
+    NoFeet {
+        /// The layout.
+        layout: Layout,
+    },
     /// A position array whose joint count is not the layout's.
     #[error("layout {layout:?} has {expected} joints, the positions have {got}")]
     JointCountMismatch {

@@ -32,6 +32,10 @@
 //!   a wrist exists.
 //! - UI-PRMD "upper arm" 7 / 11 is the shoulder joint, "forearm" 8 / 12 the elbow, "upper leg" 14 / 18 the hip
 //!   and "lower leg" 15 / 19 the knee, for the same reason.
+//! - *feet* are not part of the common body (the chapter drops them), but every layout but the common body has
+//!   them ([`Layout::feet`]), for the encodings that read them beside it: the ankles where the layout has them
+//!   (MSR Action3D, Kinect v1 and v2; steadier than the foot points, as the wrists are than the hands),
+//!   CAD-60's feet (it has no ankles), UI-PRMD's "foot" 16 / 20 (the start of the foot segment: the ankle).
 
 use std::fmt;
 use std::str::FromStr;
@@ -418,6 +422,18 @@ impl Layout {
             .enumerate()
             .filter_map(|(child, parent)| parent.map(|p| (p, child)))
             .collect()
+    }
+
+    /// The joints that stand for the left and the right foot: the ankles where the layout has them
+    /// (MSR Action3D, Kinect v1 and v2), else its feet (CAD-60's feet; UI-PRMD's `left_foot` and
+    /// `right_foot`, the joints between the lower legs and the toes). None for the common body, which
+    /// has no feet.
+    pub fn feet(self) -> Option<[usize; 2]> {
+        let find = |names: &[&str]| names.iter().find_map(|n| self.joint_index(n));
+        Some([
+            find(&["left_ankle", "ankle_left", "left_foot", "foot_left"])?,
+            find(&["right_ankle", "ankle_right", "right_foot", "foot_right"])?,
+        ])
     }
 
     /// Index of the joint named `name` (exact, snake case), if the layout has it.

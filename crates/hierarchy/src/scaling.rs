@@ -118,11 +118,11 @@ pub fn frame_features(config: &ArchitectureConfig, raw: &[f64], out: &mut [f64])
     if config.torso_scaling {
         torso_scale_frame(&mut out[..raw.len()]);
     }
-    if config.head_relative_hands && raw.len() == TORSO_SCALED_DIM {
+    if config.head_relative_hands && is_body_width(raw.len()) {
         // COMMON13: head 0, left hand 5, right hand 8.
         for (k, hand) in [5usize, 8].into_iter().enumerate() {
             for c in 0..3 {
-                out[TORSO_SCALED_DIM + 3 * k + c] = out[3 * hand + c] - out[c];
+                out[raw.len() + 3 * k + c] = out[3 * hand + c] - out[c];
             }
         }
     }
@@ -156,11 +156,20 @@ pub fn prepared(config: &ArchitectureConfig, poses: ArrayView2<'_, f64>) -> Opti
 /// (`features::encode::recognition_joints`).
 pub const TORSO_SCALED_DIM: usize = 39;
 
-/// Divides one frame of 39 hip-relative joint values by its torso length (the neck's distance from the
-/// hip centre, which is the origin: values 3..6). A frame with a torso shorter than 1e-9, and frames of
-/// other widths, are left unchanged.
+/// The same body with both feet after the 13 joints (`features::encode::recognition_joints_with_feet`).
+pub const WITH_FEET_DIM: usize = TORSO_SCALED_DIM + 6;
+
+/// Whether frames of `width` values are hip-relative bodies that the torso scaling, the head-relative
+/// hands and the hand spread read: the 13 common joints (39 values), or those and the feet (45).
+pub fn is_body_width(width: usize) -> bool {
+    width == TORSO_SCALED_DIM || width == WITH_FEET_DIM
+}
+
+/// Divides one frame of 39 hip-relative joint values (or 45, with the feet) by its torso length (the
+/// neck's distance from the hip centre, which is the origin: values 3..6). A frame with a torso shorter
+/// than 1e-9, and frames of other widths, are left unchanged.
 pub fn torso_scale_frame(frame: &mut [f64]) {
-    if frame.len() != TORSO_SCALED_DIM {
+    if !is_body_width(frame.len()) {
         return;
     }
     let torso = (frame[3] * frame[3] + frame[4] * frame[4] + frame[5] * frame[5]).sqrt();

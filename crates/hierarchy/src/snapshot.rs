@@ -130,9 +130,9 @@ impl Hierarchy {
             (file.config.head_relative_hands, "head_relative_hands"),
             (file.config.hand_spread > 0, "hand_spread"),
         ] {
-            if on && file.pose_dim != crate::scaling::TORSO_SCALED_DIM {
+            if on && !crate::scaling::is_body_width(file.pose_dim) {
                 return Err(invalid(format!(
-                    "{key} with a pose of {} values (39 expected)",
+                    "{key} with a pose of {} values (39 or 45 expected)",
                     file.pose_dim
                 )));
             }

@@ -39,13 +39,13 @@ impl Hierarchy {
             if let Some((i, s)) = sequences
                 .iter()
                 .enumerate()
-                .find(|(_, s)| s.poses.ncols() != crate::scaling::TORSO_SCALED_DIM)
+                .find(|(_, s)| !crate::scaling::is_body_width(s.poses.ncols()))
             {
                 return Err(crate::ConfigError::BadValue {
                     table: "top level".into(),
                     key: key.into(),
                     message: format!(
-                        "needs frames of 39 hip-relative joint values (13 joints x 3); sequence {i} has {}",
+                        "needs frames of 39 hip-relative joint values (13 joints x 3), or 45 with the feet; sequence {i} has {}",
                         s.poses.ncols()
                     ),
                 }
