@@ -231,6 +231,59 @@ fn upper(p: &Array2<f64>) -> Array2<f64> {
     t.slice(ndarray::s![.., 0..27]).to_owned()
 }
 
+fn dist3(r: ndarray::ArrayView1<f64>, a: usize, b: usize) -> f64 {
+    (0..3)
+        .map(|c| (r[3 * a + c] - r[3 * b + c]).powi(2))
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// Torso-scaled joints plus distances between the hands, each hand and the head, each hand and the
+/// torso, each hand and its hip (7 values: invariant to where the body faces).
+fn hand_distances(p: &Array2<f64>) -> Array2<f64> {
+    let t = torso(p);
+    let pairs = [
+        (5usize, 8usize),
+        (5, 0),
+        (8, 0),
+        (5, 2),
+        (8, 2),
+        (5, 9),
+        (8, 11),
+    ];
+    let mut out = Array2::zeros((t.nrows(), 39 + pairs.len()));
+    for (i, r) in t.rows().into_iter().enumerate() {
+        for j in 0..39 {
+            out[[i, j]] = r[j];
+        }
+        for (k, &(a, b)) in pairs.iter().enumerate() {
+            out[[i, 39 + k]] = dist3(r, a, b);
+        }
+    }
+    out
+}
+
+/// Torso-scaled joints plus the cosine of each elbow's and each shoulder's angle (4 values).
+fn arm_angles(p: &Array2<f64>) -> Array2<f64> {
+    let t = torso(p);
+    // (vertex, one end, other end)
+    let triples = [(4usize, 3usize, 5usize), (7, 6, 8), (3, 2, 4), (6, 2, 7)];
+    let mut out = Array2::zeros((t.nrows(), 39 + triples.len()));
+    for (i, r) in t.rows().into_iter().enumerate() {
+        for j in 0..39 {
+            out[[i, j]] = r[j];
+        }
+        for (k, &(v, a, b)) in triples.iter().enumerate() {
+            let u: Vec<f64> = (0..3).map(|c| r[3 * a + c] - r[3 * v + c]).collect();
+            let w: Vec<f64> = (0..3).map(|c| r[3 * b + c] - r[3 * v + c]).collect();
+            let nu = u.iter().map(|x| x * x).sum::<f64>().sqrt().max(1e-9);
+            let nw = w.iter().map(|x| x * x).sum::<f64>().sqrt().max(1e-9);
+            out[[i, 39 + k]] = (0..3).map(|c| u[c] * w[c]).sum::<f64>() / (nu * nw);
+        }
+    }
+    out
+}
+
 fn main() -> anyhow::Result<()> {
     let ctx = Context::exploration();
     let data = cad60(&ctx, Encoding::Joints)?;
@@ -297,6 +350,16 @@ fn main() -> anyhow::Result<()> {
         ("torso + head-relative hands + mirror", head_hands, true),
         ("torso, arms x2 + mirror", arms_twice, true),
         ("torso + hand-hand + head-hands + mirror", hand_pairs, true),
+        (
+            "combo: speeds lag 5 + head-relative hands + hand distances + mirror",
+            |p| join(&speeds_hands(p), &hand_distances(p), 39),
+            true,
+        ),
+        (
+            "combo: speeds lag 5 + head-relative hands + arm angles + mirror",
+            |p| join(&speeds_hands(p), &arm_angles(p), 39),
+            true,
+        ),
     ];
     let only: Option<String> = std::env::var("ONLY").ok();
     for (name, f, mirror) in transforms {

@@ -61,7 +61,8 @@ pub struct FitCmd {
     pub architecture: Architecture,
     /// A candidate of the grid as an overlay file over the architecture (a partial architecture file:
     /// the keys to change, e.g. `torso_scaling = true` and `[layers.sts]` `max_nodes = 2000`, plus
-    /// `mirror = true` for mirrored training copies); repeat for several. Replaces the default grid,
+    /// `mirror = true` for mirrored training copies, `feet = true` to read both feet beside the 13 joints);
+    /// repeat for several. Replaces the default grid,
     /// whose candidates' overlays the report lists.
     #[arg(long = "candidate", value_name = "FILE")]
     pub candidates: Vec<PathBuf>,
@@ -182,7 +183,7 @@ pub fn run_fit(cmd: &FitCmd) -> Result<FitSummary> {
         Architecture::B => base_b(&ctx),
     };
     let candidates = if cmd.candidates.is_empty() {
-        grid(&base, cmd.quick, cmd.seed)?
+        grid(&base, cmd.quick, cmd.seed, &prepared)?
     } else {
         cmd.candidates
             .iter()
@@ -198,6 +199,8 @@ pub fn run_fit(cmd: &FitCmd) -> Result<FitSummary> {
             })
             .collect::<Result<Vec<_>>>()?
     };
+    crate::protocols::recognition::check_feet(&candidates, hierarchy::select::all_have_feet(&all))
+        .with_context(|| source.to_string())?;
     let max_folds = cmd.max_folds.map_or(usize::MAX, |n| n as usize);
     let folds = validation_folds(&persons, max_folds);
     eprintln!(

@@ -13,8 +13,13 @@ const ACTIONS: [Action; 3] = [Action::Walk, Action::Wave, Action::Squat];
 
 /// A skeleton CSV of `subjects` people doing each action once (Kinect v1 joints, as CAD-60).
 fn csv(dir: &Path, subjects: usize, labelled: bool) -> PathBuf {
+    csv_of(dir, subjects, labelled, Layout::Cad60)
+}
+
+/// [`csv`] in `layout`.
+fn csv_of(dir: &Path, subjects: usize, labelled: bool, layout: Layout) -> PathBuf {
     let config = SynthConfig {
-        layout: Layout::Cad60,
+        layout,
         frame_rate: 15.0,
         ..SynthConfig::default()
     };
@@ -137,6 +142,40 @@ fn fit_takes_its_candidates_as_overlay_files_and_names_a_bad_one() {
     c.candidates = vec![torso, bad];
     let err = format!("{:#}", run_fit(&c).unwrap_err());
     assert!(err.contains("bad.toml") && err.contains("nope"), "{err}");
+}
+
+#[test]
+fn a_candidate_with_the_feet_gives_a_model_of_45_values_and_is_an_error_without_feet() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = csv(dir.path(), 2, true);
+    let out = dir.path().join("m.model");
+    let feet = dir.path().join("feet.toml");
+    std::fs::write(&feet, "feet = true\nmirror = true\ntorso_scaling = true\n").unwrap();
+    let mut c = cmd(data, out.clone(), None);
+    c.candidates = vec![feet.clone()];
+    let summary = run_fit(&c).unwrap();
+    assert_eq!(summary.chosen, "feet");
+    let model = Hierarchy::load(&out).unwrap();
+    assert_eq!(model.pose_dim(), 45);
+    let config = SynthConfig {
+        layout: Layout::Cad60,
+        frame_rate: 15.0,
+        ..SynthConfig::default()
+    };
+    let seq = generate_sequence(&config, 5, Action::Wave, None, 1).unwrap();
+    let poses = features::encode::recognition_joints_with_feet(&seq.skeleton).unwrap();
+    assert!(model
+        .predict_sequence(poses.view())
+        .unwrap()
+        .label
+        .is_some());
+    // The common body has no feet: the candidate cannot read them there.
+    let common = csv_of(dir.path(), 2, true, Layout::Common13);
+    let mut c = cmd(common, dir.path().join("c.model"), None);
+    c.candidates = vec![feet];
+    let err = format!("{:#}", run_fit(&c).unwrap_err());
+    assert!(err.contains("feet") && err.contains("mine.csv"), "{err}");
+    assert!(!dir.path().join("c.model").exists());
 }
 
 #[test]

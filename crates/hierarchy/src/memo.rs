@@ -179,7 +179,7 @@ fn digest(
 }
 
 /// The SHA-256 digest of labelled sequences, in order: of each its id, subject, label, shape and the bits
-/// of every pose value. The key of anything computed from them (an evaluation's test sequences here,
+/// of every pose value (and of its feet, when it carries them). The key of anything computed from them (an evaluation's test sequences here,
 /// the protocols' baselines).
 pub fn sequences_digest(seqs: &[&LabelledSequence]) -> [u8; 32] {
     let mut h = Sha256::new();
@@ -194,6 +194,14 @@ pub fn sequences_digest(seqs: &[&LabelledSequence]) -> [u8; 32] {
         let mut bytes = Vec::with_capacity(s.poses.len() * 8);
         for &v in s.poses.iter() {
             bytes.extend_from_slice(&v.to_bits().to_le_bytes());
+        }
+        if let Some(f) = &s.feet {
+            bytes.extend_from_slice(b"feet");
+            bytes.extend_from_slice(&(f.nrows() as u64).to_le_bytes());
+            bytes.extend_from_slice(&(f.ncols() as u64).to_le_bytes());
+            for &v in f.iter() {
+                bytes.extend_from_slice(&v.to_bits().to_le_bytes());
+            }
         }
         h.update(&bytes);
     }

@@ -31,7 +31,43 @@ pub struct LabelledSequence {
     pub label: u32,
     /// Raw poses, one frame a row.
     pub poses: Array2<f64>,
+    /// Both feet, one frame a row (6 values: the left and the right foot relative to the same hip
+    /// centre as `poses`; `features::encode::recognition_joints_with_feet`), when the data has them and
+    /// `poses` are the 39 values of the common 13 joints. Candidates that read the feet
+    /// ([`Candidate::feet`]) train on `poses` with these appended ([`LabelledSequence::input`]); the
+    /// others, and the baselines, never see them.
+    pub feet: Option<Array2<f64>>,
 }
+
+impl LabelledSequence {
+    /// The frames a model of `pose_dim` values a frame reads: `poses`, or `poses` with the feet
+    /// appended when the model reads 6 values more than `poses` has and the sequence has its feet.
+    /// Anything else is `poses` as it is (a model of another width then says so when it reads them).
+    pub fn input(&self, pose_dim: usize) -> std::borrow::Cow<'_, Array2<f64>> {
+        match &self.feet {
+            Some(f)
+                if pose_dim == self.poses.ncols() + f.ncols()
+                    && f.nrows() == self.poses.nrows() =>
+            {
+                std::borrow::Cow::Owned(
+                    ndarray::concatenate(ndarray::Axis(1), &[self.poses.view(), f.view()])
+                        .expect("same rows"),
+                )
+            }
+            _ => std::borrow::Cow::Borrowed(&self.poses),
+        }
+    }
+
+    /// Whether the sequence carries its feet (see [`LabelledSequence::feet`]).
+    pub fn has_feet(&self) -> bool {
+        self.feet
+            .as_ref()
+            .is_some_and(|f| f.nrows() == self.poses.nrows() && f.ncols() == FEET_VALUES)
+    }
+}
+
+/// The values [`LabelledSequence::feet`] holds a frame: both feet, (x, y, z) each.
+pub const FEET_VALUES: usize = 6;
 
 /// Where [`select`] reports its progress (every method may be called from worker threads); `()` reports
 /// nothing.
@@ -109,15 +145,27 @@ pub fn sliding_majority(labels: &[Option<u32>], w: usize, classes: usize) -> Vec
     labels.iter().map(|&l| vote.push(l)).collect()
 }
 
-/// The training and test sequences a candidate sees: mirrored training copies added when it asks
-/// ([`Candidate::mirror`]). (Its torso scaling is the architecture's own,
-/// [`ArchitectureConfig::torso_scaling`], applied by the hierarchy.)
+/// The training and test sequences a candidate sees: with the feet appended to every frame when it
+/// reads them ([`Candidate::feet`], [`LabelledSequence::input`]), and mirrored training copies added
+/// when it asks ([`Candidate::mirror`]; the mirror swaps the feet too). (Its torso scaling is the
+/// architecture's own, [`ArchitectureConfig::torso_scaling`], applied by the hierarchy.)
 pub fn candidate_sets(
     candidate: &Candidate,
     train: &[&LabelledSequence],
     test: &[&LabelledSequence],
 ) -> (Vec<LabelledSequence>, Vec<LabelledSequence>) {
-    let mut tr: Vec<LabelledSequence> = train.iter().map(|s| (*s).clone()).collect();
+    let own = |s: &LabelledSequence| {
+        if candidate.feet && s.has_feet() {
+            LabelledSequence {
+                poses: s.input(s.poses.ncols() + FEET_VALUES).into_owned(),
+                feet: None,
+                ..s.clone()
+            }
+        } else {
+            s.clone()
+        }
+    };
+    let mut tr: Vec<LabelledSequence> = train.iter().map(|s| own(s)).collect();
     if candidate.mirror {
         let copies: Vec<LabelledSequence> = tr
             .iter()
@@ -126,12 +174,33 @@ pub fn candidate_sets(
                 subject: s.subject,
                 label: s.label,
                 poses: mirrored(&s.poses),
+                feet: s.feet.as_ref().map(mirrored_feet),
             })
             .collect();
         tr.extend(copies);
     }
-    let te: Vec<LabelledSequence> = test.iter().map(|s| (*s).clone()).collect();
+    let te: Vec<LabelledSequence> = test.iter().map(|s| own(s)).collect();
     (tr, te)
+}
+
+/// The feet of [`LabelledSequence::feet`] mirrored as [`mirrored`] mirrors a body: x negated, left and
+/// right swapped.
+fn mirrored_feet(feet: &Array2<f64>) -> Array2<f64> {
+    let mut out = feet.clone();
+    for (mut o, f) in out.outer_iter_mut().zip(feet.outer_iter()) {
+        for (k, from) in [(0usize, 3usize), (3, 0)] {
+            o[k] = -f[from];
+            o[k + 1] = f[from + 1];
+            o[k + 2] = f[from + 2];
+        }
+    }
+    out
+}
+
+/// Whether every sequence of `seqs` carries its feet, so that candidates reading them
+/// ([`Candidate::feet`]) can train on them.
+pub fn all_have_feet(seqs: &[&LabelledSequence]) -> bool {
+    !seqs.is_empty() && seqs.iter().all(|s| s.has_feet())
 }
 
 /// [`evaluate`] with the candidate's pose scaling and training augmentation.
@@ -157,7 +226,7 @@ pub fn evaluate_candidate_readouts(
     test: &[&LabelledSequence],
     readouts: &[(usize, usize)],
 ) -> Result<Vec<Evaluation>> {
-    if !candidate.mirror {
+    if !candidate.mirror && !candidate.feet {
         return evaluate_readouts(&candidate.config, classes, train, test, readouts);
     }
     let (tr, te) = candidate_sets(candidate, train, test);
@@ -251,8 +320,9 @@ fn evaluate_trained(
         // Every sequence is read with copies of its first frame before it ([`padded_for_warm_up`]),
         // so that each of its own frames is labelled, whatever the candidate's warm-up: candidates
         // are scored on the same frames, and a clip shorter than the warm-up gets labels too.
-        let padded = padded_for_warm_up(&model, s.poses.view());
-        let poses = padded.as_ref().map_or(s.poses.view(), |p| p.view());
+        let input = s.input(model.pose_dim());
+        let padded = padded_for_warm_up(&model, input.view());
+        let poses = padded.as_ref().map_or(input.view(), |p| p.view());
         let predictions = model.predict_sequence_readouts(poses, readouts)?;
         for (e, p) in out.iter_mut().zip(predictions) {
             let labels: Vec<Option<u32>> = p.decisions.iter().map(|d| d.label).collect();
@@ -313,6 +383,11 @@ pub struct Candidate {
     pub config: ArchitectureConfig,
     /// Train also on left-right mirrored copies of the training sequences (see [`mirrored`]).
     pub mirror: bool,
+    /// Read both feet beside the 13 joints (45 values a frame, [`LabelledSequence::feet`]): the
+    /// variant token `feet`, the overlay key `feet = true`. A departure from the chapter, which drops
+    /// the feet; the selection keeps it only where the training subjects' validation says so (the
+    /// feet of some sensors are noisy, CAD-60's among them).
+    pub feet: bool,
     /// The readouts `(readout_neighbours, frame_window)` scored with it ([`readout_grid`]; the chapter's
     /// (1, 1) first). They need no retraining: one training a fold scores them all.
     pub readouts: Vec<(usize, usize)>,
@@ -332,17 +407,17 @@ impl Candidate {
         let mut doc: toml::Table = text
             .parse()
             .map_err(|e: toml::de::Error| ConfigError::Toml(e.to_string().trim().to_string()))?;
-        let mirror = match doc.remove("mirror") {
-            None => false,
-            Some(toml::Value::Boolean(b)) => b,
-            Some(v) => {
-                return Err(ConfigError::BadValue {
-                    table: "top level".into(),
-                    key: "mirror".into(),
-                    message: format!("expected true or false, got {v}"),
-                })
-            }
+        let mut flag = |key: &str| match doc.remove(key) {
+            None => Ok(false),
+            Some(toml::Value::Boolean(b)) => Ok(b),
+            Some(v) => Err(ConfigError::BadValue {
+                table: "top level".into(),
+                key: key.into(),
+                message: format!("expected true or false, got {v}"),
+            }),
         };
+        let mirror = flag("mirror")?;
+        let feet = flag("feet")?;
         let mut base = with_subsample(base, 4, 2);
         base.seed = seed;
         let config = base.with_overlay(&toml::to_string(&doc).expect("a TOML table serializes"))?;
@@ -351,6 +426,7 @@ impl Candidate {
             config,
             name: name.to_string(),
             mirror,
+            feet,
         })
     }
 
@@ -361,11 +437,9 @@ impl Candidate {
         let mut base = with_subsample(base, 4, 2);
         base.seed = seed;
         let text = base.overlay_to(&self.config)?;
-        Some(if self.mirror {
-            format!("mirror = true\n{text}")
-        } else {
-            text
-        })
+        let feet = if self.feet { "feet = true\n" } else { "" };
+        let mirror = if self.mirror { "mirror = true\n" } else { "" };
+        Some(format!("{feet}{mirror}{text}"))
     }
 
     /// The candidate with readout `(k, w)` in its architecture (and its name).
@@ -674,8 +748,8 @@ pub fn select_many(
         }
         jobs
     };
-    // A candidate that is the same model as an earlier one of its grid (the same architecture, copies
-    // and readouts: a variant token with nothing to change, such as a top layer's stride where the top
+    // A candidate that is the same model as an earlier one of its grid (the same architecture, copies,
+    // input and readouts: a variant token with nothing to change, such as a top layer's stride where the top
     // has no window) is trained and scored once; its results are the earlier one's, bit for bit.
     let twin: Vec<Vec<usize>> = grids
         .iter()
@@ -684,8 +758,13 @@ pub fn select_many(
             (0..grid.len())
                 .map(|c| {
                     let same = |o: &Candidate| {
-                        (&o.config, o.mirror, &o.readouts)
-                            == (&grid[c].config, grid[c].mirror, &grid[c].readouts)
+                        (&o.config, o.mirror, o.feet, &o.readouts)
+                            == (
+                                &grid[c].config,
+                                grid[c].mirror,
+                                grid[c].feet,
+                                &grid[c].readouts,
+                            )
                     };
                     let first = grid.iter().position(same).expect("itself");
                     if first != c {
@@ -924,9 +1003,17 @@ pub fn longest_first<J: Sync, T: Send>(
 /// sequence accuracy 91.4 -> 93.6; UI-PRMD (subjects 2, 3, 5, 6 train, 1, 4, 7 validate, the first
 /// rung) 89.0 -> 90.0 and 92.7 -> 92.8, its training 37 -> 32 s. Doubling the caps as well (`cap4`) gave
 /// CAD-60 another point (83.9) but UI-PRMD 90.2 / 92.2 for 1.7 times the training
-/// (`docs/notes/seeds-and-capacity.md`).
+/// (`docs/notes/seeds-and-capacity.md`). Round 11 (session 21): a rung that reads both feet beside the
+/// 13 joints (`feet`; the chapter drops them): the common body has no ankles, so a straight-leg raise
+/// and sitting, or a kick and a step, differ only below the knee. On UI-PRMD's validation split the
+/// first rung with the feet gained 1.0 and 2.9 points of F per frame and 2.0 and 1.1 of sequence
+/// accuracy (seeds 7 and 8); on CAD-60's training persons the `ststride60` rung with the feet lost 3.6
+/// points of F (OpenNI's feet, often behind furniture, are noisy). So it is a rung of its own, one
+/// idea more than the first, and each data set's selection keeps it or not
+/// (`docs/notes/feet.md`); data without feet leave it out.
 pub const DEFAULT_GRID: &[&str] = &[
     "torso+online+mirror+cap2+d0.4+robust+lag5+hist+speed+hands",
+    "torso+online+mirror+cap2+d0.4+robust+lag5+hist+speed+hands+feet",
     "torso+online+mirror+cap2+d0.4+robust+lag5+hist+speed+hands+ststride10",
     "torso+online+mirror+cap2+d0.4+robust+lag5+hist+speed+hands+ststride60",
 ];
@@ -947,12 +1034,14 @@ pub fn candidates(
         .map(|spec| {
             let has = |token: &str| spec.split('+').any(|t| t.trim() == token);
             let mirror = has("mirror");
+            let feet = has("feet");
             let config = variant(&base, spec)?;
             Ok(Candidate {
                 readouts: readout_grid(&config, quick),
                 config,
                 name: spec.clone(),
                 mirror,
+                feet,
             })
         })
         .collect()

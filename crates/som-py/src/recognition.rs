@@ -79,16 +79,19 @@ fn layout(name: &str) -> PyResult<Layout> {
 }
 
 /// The joint encoding of the recognition protocols: joints with confidence below 0.5 held at their last
-/// good position, then the 13 common joints relative to the hip centre, `(frames, 39)`. `positions` is
+/// good position, then the 13 common joints relative to the hip centre, `(frames, 39)`; with `feet`,
+/// both feet (the ankles where the layout has them) relative to the same centre after them,
+/// `(frames, 45)`, what a model chosen with the `feet` candidate reads. `positions` is
 /// `(frames, joints, 3)` of `layout` ("cad60", "msr-action3d", "kinect-v1", "kinect-v2", "ui-prmd",
-/// "common13"); `confidence` optionally `(frames, joints)`.
+/// "common13", which has no feet); `confidence` optionally `(frames, joints)`.
 #[pyfunction]
-#[pyo3(signature = (positions, layout, confidence=None))]
+#[pyo3(signature = (positions, layout, confidence=None, feet=false))]
 fn encode_joints<'py>(
     py: Python<'py>,
     positions: PyReadonlyArray3<'py, f64>,
     layout: &str,
     confidence: Option<PyReadonlyArray2<'py, f64>>,
+    feet: bool,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let seq = SkeletonSequence::new(
         self::layout(layout)?,
@@ -96,7 +99,12 @@ fn encode_joints<'py>(
         confidence.map(|c| c.as_array().to_owned()),
     )
     .map_err(value_error)?;
-    let poses = features::encode::recognition_joints(&seq).map_err(value_error)?;
+    let poses = if feet {
+        features::encode::recognition_joints_with_feet(&seq)
+    } else {
+        features::encode::recognition_joints(&seq)
+    }
+    .map_err(value_error)?;
     Ok(poses.into_pyarray(py))
 }
 
@@ -405,19 +413,18 @@ impl RecognizerStream {
     }
 
     /// Pushes one frame of joint positions `(joints, 3)` of `layout`, encoded as `encode_joints` does
-    /// (without the hold-last fill, which needs confidences); returns what `push` returns.
+    /// (with the feet when the model reads 45 values a frame; without the hold-last fill, which needs
+    /// confidences); returns what `push` returns.
     fn push_joints(
         &mut self,
         py: Python<'_>,
         frame: PyReadonlyArray2<'_, f64>,
         layout: &str,
     ) -> PyResult<Pushed> {
-        let pose = features::encode::hip_relative_frame(
-            frame.as_array(),
-            self::layout(layout)?,
-            features::encode::PoseScaling::None,
-        )
-        .map_err(value_error)?;
+        let feet = self.cell.borrow_owner().pose_dim() == features::encode::FEET_POSE_DIM;
+        let pose =
+            features::encode::recognition_frame(frame.as_array(), self::layout(layout)?, feet)
+                .map_err(value_error)?;
         self.push_slice(py, &pose.to_vec())
     }
 

@@ -70,6 +70,33 @@ def test_stream_equals_batch(trained):
     assert [joints.push_joints(frame, "cad60")[0] for frame in raw] == batch["frame_labels"]
 
 
+def test_a_model_of_the_joints_with_the_feet_streams_raw_joints_with_their_feet():
+    def encoded(subject, repetition, feet):
+        return [
+            som_actions.encode_joints(
+                som_actions.synthetic_sequence(
+                    a, subject=subject, repetition=repetition, layout="ui-prmd", seed=5
+                ),
+                "ui-prmd",
+                feet=feet,
+            )
+            for a in ACTIONS
+        ]
+
+    with_feet = encoded(0, 0, True)
+    plain = encoded(0, 0, False)
+    assert with_feet[0].shape[1] == 45
+    np.testing.assert_array_equal(with_feet[0][:, :39], plain[0])
+    model = som_actions.train_recognizer(with_feet, ACTIONS, overrides=SMALL, random_state=3)
+    raw = som_actions.synthetic_sequence("wave", subject=1, repetition=1, layout="ui-prmd", seed=5)
+    poses = som_actions.encode_joints(raw, "ui-prmd", feet=True)
+    batch = model.predict_sequence(poses)
+    stream = model.stream()
+    assert [stream.push_joints(frame, "ui-prmd")[0] for frame in raw] == batch["frame_labels"]
+    with pytest.raises(ValueError, match="no feet"):
+        som_actions.encode_joints(np.zeros((3, 13, 3)), "common13", feet=True)
+
+
 def test_labels_restricted_to_some_classes_in_batch_and_stream(trained):
     poses = synthetic(2, 1)[1]
     pair = trained.class_names[:2]

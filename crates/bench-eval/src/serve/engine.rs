@@ -5,7 +5,6 @@
 use std::time::Instant;
 
 use assess::{AssessmentModel, JOINTS};
-use features::encode::{hip_relative_frame, PoseScaling};
 use features::{Layout, COMMON13};
 use hierarchy::{Hierarchy, Stream};
 use ndarray::Array2;
@@ -231,13 +230,21 @@ impl<'m> Engine<'m> {
                 layout: step.layout,
             });
         }
-        let pose = match hip_relative_frame(step.positions.view(), step.layout, PoseScaling::None) {
-            Ok(p) => p.to_vec(),
-            Err(e) => {
-                out.push(self.error(0, &format!("{}: {e}", step.sequence)));
-                return out;
-            }
-        };
+        // A recogniser that reads the feet (45 values a frame) gets them; the assessor's pose stays
+        // the 39 values.
+        let feet = self
+            .models
+            .recogniser
+            .as_ref()
+            .is_some_and(|m| m.pose_dim() == features::encode::FEET_POSE_DIM);
+        let pose =
+            match features::encode::recognition_frame(step.positions.view(), step.layout, feet) {
+                Ok(p) => p.to_vec(),
+                Err(e) => {
+                    out.push(self.error(0, &format!("{}: {e}", step.sequence)));
+                    return out;
+                }
+            };
         let action = match self.recognise.as_mut() {
             None => Value::Null,
             Some(r) => match r.push(&pose) {

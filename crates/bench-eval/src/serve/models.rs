@@ -130,13 +130,15 @@ pub fn run_recognise_train(cmd: &RecogniseTrainCmd) -> Result<RecogniseSummary> 
     })
 }
 
-/// Reads a recogniser and checks that it reads 39 hip-relative joint values.
+/// Reads a recogniser and checks that it reads 39 hip-relative joint values (or 45, with the feet).
 pub fn load_recogniser(path: &Path) -> Result<Hierarchy> {
     let model = Hierarchy::load(path).with_context(|| format!("loading {}", path.display()))?;
-    if model.pose_dim() != 3 * features::COMMON13.len() {
+    if model.pose_dim() != features::encode::POSE_DIM
+        && model.pose_dim() != features::encode::FEET_POSE_DIM
+    {
         bail!(
             "{}: the recogniser reads {} values a frame; serve gives it the 39 hip-relative joint values \
-             of `recognise-train`",
+             of `recognise-train` (or 45 with the feet, the models `fit` chooses with `feet`)",
             path.display(),
             model.pose_dim()
         );

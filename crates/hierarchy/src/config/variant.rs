@@ -66,7 +66,8 @@ pub fn with_subsample(
 ///   `strideX`: every layer with a window of more than one vector takes every X-th frame into it
 ///   ([`crate::LayerConfig::stride`]); `ststrideX`: the top layer's stride only; `capX`: node caps times X; `gng`: GNG layers (one insertion every 100 inputs); `subA/B`: layer-1 /
 ///   higher-layer subsampling; `mirror`: no change to the architecture, the protocol adds mirrored
-///   training copies (bench-eval's recognition protocols); `torso`: every frame divided by its torso length, by the
+///   training copies (bench-eval's recognition protocols); `feet`: no change to the architecture either,
+///   the candidate reads both feet beside the 13 joints (`crate::select::Candidate::feet`); `torso`: every frame divided by its torso length, by the
 ///   hierarchy itself ([`ArchitectureConfig::torso_scaling`]).
 pub fn variant(base: &ArchitectureConfig, spec: &str) -> Result<ArchitectureConfig, ConfigError> {
     let mut c = base.clone();
@@ -85,7 +86,7 @@ pub fn variant(base: &ArchitectureConfig, spec: &str) -> Result<ArchitectureConf
             .position(|l| l.inputs.len() > 1)
             .unwrap_or(c.layers.len() - 1);
         match t {
-            "preset" | "mirror" => {}
+            "preset" | "mirror" | "feet" => {}
             "torso" => c.torso_scaling = true,
             "zscore" => c.normalization = crate::config::Normalization::ZScore,
             "minmax" => c.normalization = crate::config::Normalization::MinMax,

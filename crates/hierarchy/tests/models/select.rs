@@ -17,6 +17,7 @@ fn labelled(keep: impl Fn(usize, u32) -> bool) -> (Vec<String>, Vec<LabelledSequ
             subject: *s as u32,
             label: *l,
             poses: p.clone(),
+            feet: None,
         })
         .collect();
     (names, out)
@@ -203,13 +204,138 @@ fn a_candidate_written_as_an_overlay_reads_back_the_same() {
     let specs: Vec<String> = select::DEFAULT_GRID.iter().map(|s| s.to_string()).collect();
     for c in select::candidates(&base, &specs, false, 7).unwrap() {
         let text = c.overlay(&base, 7).unwrap();
-        assert_eq!(text.starts_with("mirror = true"), c.mirror);
+        assert_eq!(text.contains("mirror = true\n"), c.mirror);
+        assert_eq!(text.contains("feet = true\n"), c.feet);
         let back = Candidate::from_overlay(&base, &c.name, &text, false, 7).unwrap();
         assert_eq!(back.config, c.config, "{}:\n{text}", c.name);
-        assert_eq!((back.mirror, &back.readouts), (c.mirror, &c.readouts));
+        assert_eq!(
+            (back.mirror, back.feet, &back.readouts),
+            (c.mirror, c.feet, &c.readouts)
+        );
     }
+    assert!(select::DEFAULT_GRID.iter().any(|s| s.ends_with("+feet")));
     let e = Candidate::from_overlay(&base, "x", "mirror = 2", false, 7).unwrap_err();
     assert!(e.to_string().contains("mirror"), "{e}");
+    let e = Candidate::from_overlay(&base, "x", "feet = \"yes\"", false, 7).unwrap_err();
+    assert!(e.to_string().contains("feet"), "{e}");
+}
+
+#[test]
+fn a_candidate_with_the_feet_trains_and_reads_them_beside_the_joints_and_mirrors_them() {
+    use hierarchy::select::{self, LabelledSequence};
+    let (names, plain) = labelled(|s, _| s < 3);
+    // Stand-in feet: 6 values a frame derived from the frame (the knees pushed down), so they differ
+    // between the frames and between the sides.
+    let feet_of = |p: &ndarray::Array2<f64>| {
+        ndarray::Array2::from_shape_fn((p.nrows(), 6), |(t, c)| {
+            let knee = if c < 3 { 10 } else { 12 };
+            p[[t, 3 * knee + c % 3]] - if c % 3 == 1 { 0.4 } else { 0.0 }
+        })
+    };
+    let with: Vec<LabelledSequence> = plain
+        .iter()
+        .map(|s| LabelledSequence {
+            feet: Some(feet_of(&s.poses)),
+            ..s.clone()
+        })
+        .collect();
+    // The same data as 45-value frames, read by a candidate without the feet.
+    let wide: Vec<LabelledSequence> = with
+        .iter()
+        .map(|s| LabelledSequence {
+            poses: s.input(45).into_owned(),
+            feet: None,
+            ..s.clone()
+        })
+        .collect();
+    assert!(with
+        .iter()
+        .all(|s| s.has_feet() && s.input(45).ncols() == 45));
+    assert_eq!(
+        with[0].input(39).ncols(),
+        39,
+        "a 39-value model reads the poses as they are"
+    );
+    let base = small(ArchitectureConfig::architecture_a());
+    let specs = [
+        "torso+mirror+hands+feet".to_string(),
+        "torso+mirror+hands".to_string(),
+    ];
+    let grid = select::candidates(&base, &specs, true, 7).unwrap();
+    assert!(grid[0].feet && !grid[1].feet && grid[0].mirror);
+    let part = |v: &[LabelledSequence], test: bool| -> Vec<LabelledSequence> {
+        v.iter()
+            .filter(|s| (s.subject == 2) == test)
+            .cloned()
+            .collect()
+    };
+    fn refs(v: &[LabelledSequence]) -> Vec<&LabelledSequence> {
+        v.iter().collect()
+    }
+    let (tr, te) = (part(&with, false), part(&with, true));
+    let (sets_tr, sets_te) = select::candidate_sets(&grid[0], &refs(&tr), &refs(&te));
+    assert!(sets_tr
+        .iter()
+        .chain(&sets_te)
+        .all(|s| s.poses.ncols() == 45));
+    // The mirrored copy of a sequence with its feet is the mirror of the 45-value frames.
+    let n = tr.len();
+    assert_eq!(sets_tr.len(), 2 * n);
+    assert_eq!(
+        sets_tr[n].poses,
+        features::encode::mirrored(&wide.iter().find(|w| w.id == tr[0].id).unwrap().poses)
+    );
+    let by_feet = select::evaluate_candidate_readouts(
+        &grid[0],
+        &names,
+        &refs(&tr),
+        &refs(&te),
+        &grid[0].readouts,
+    )
+    .unwrap();
+    let (wtr, wte) = (part(&wide, false), part(&wide, true));
+    let by_width = select::evaluate_candidate_readouts(
+        &grid[1],
+        &names,
+        &refs(&wtr),
+        &refs(&wte),
+        &grid[1].readouts,
+    )
+    .unwrap();
+    for (a, b) in by_feet.iter().zip(&by_width) {
+        assert_eq!(a.confusion.counts, b.confusion.counts);
+        assert_eq!(a.sequence_confusion.counts, b.sequence_confusion.counts);
+    }
+    // A candidate without the feet never sees them: the same scores as on the sequences without.
+    let ignoring = select::evaluate_candidate_readouts(
+        &grid[1],
+        &names,
+        &refs(&tr),
+        &refs(&te),
+        &grid[1].readouts,
+    )
+    .unwrap();
+    let (ptr, pte) = (part(&plain, false), part(&plain, true));
+    let without = select::evaluate_candidate_readouts(
+        &grid[1],
+        &names,
+        &refs(&ptr),
+        &refs(&pte),
+        &grid[1].readouts,
+    )
+    .unwrap();
+    for (a, b) in ignoring.iter().zip(&without) {
+        assert_eq!(a.confusion.counts, b.confusion.counts);
+    }
+    assert!(select::all_have_feet(&refs(&with)) && !select::all_have_feet(&refs(&plain)));
+    // In a selection the candidate with the feet is a model of its own, not a twin of the one without
+    // (the same architecture): its scores are the scores of the 45-value frames.
+    let chosen = select::select(&(), &grid, &names, &refs(&with)).unwrap();
+    let alone = select::select(&(), &grid[1..], &names, &refs(&wide)).unwrap();
+    assert_eq!(
+        format!("{:?}", chosen.scores[0]),
+        format!("{:?}", alone.scores[0])
+    );
 }
 
 #[test]

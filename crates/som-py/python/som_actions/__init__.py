@@ -68,13 +68,17 @@ def network_defaults(kind: str) -> dict:
     return {k: v for k, v in json.loads(_core.network_defaults(kind)).items() if v is not None}
 
 
-def encode_joints(positions: Any, layout: str, confidence: Any = None) -> np.ndarray:
+def encode_joints(
+    positions: Any, layout: str, confidence: Any = None, feet: bool = False
+) -> np.ndarray:
     """The recognition protocols' encoding of joint positions ``(frames, joints, 3)`` of ``layout``
     ("cad60", "msr-action3d", "kinect-v1", "kinect-v2", "ui-prmd", "common13"): joints with confidence
     below 0.5 held at their last good position, then the 13 common joints relative to the hip centre,
-    ``(frames, 39)``."""
+    ``(frames, 39)``. With ``feet``, both feet (the ankles where the layout has them) relative to the
+    same centre follow, ``(frames, 45)``: what a model chosen with the ``feet`` candidate reads
+    (``common13`` has no feet: a ValueError)."""
     conf = None if confidence is None else np.asarray(confidence, dtype=np.float64)
-    return _core.encode_joints(np.asarray(positions, dtype=np.float64), layout, conf)
+    return _core.encode_joints(np.asarray(positions, dtype=np.float64), layout, conf, feet)
 
 
 def train_recognizer(

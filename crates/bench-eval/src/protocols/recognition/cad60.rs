@@ -280,7 +280,7 @@ pub(super) fn grid_section(
             ("persons", format!("{persons:?}")),
             ("table", table),
             ("readout", readout),
-            ("config", candidate.config.to_toml_string()),
+            ("config", chosen_file(&candidate)),
         ],
     )
 }
@@ -467,7 +467,7 @@ pub(super) fn new_person(
     let test_subject = *subjects(&data.sequences.iter().collect::<Vec<_>>())
         .last()
         .unwrap_or(&4);
-    let grid = grid(&base, ctx.quick, ctx.seed)?;
+    let grid = grid(&base, ctx.quick, ctx.seed, &data.sequences)?;
     let started = Instant::now();
     if std::env::var_os("SOM_RECOG_VALIDATE_ONLY").is_some() {
         // Exploration: the validation scores only, no test person.

@@ -116,6 +116,7 @@ pub fn location_tasks(data: &Data, locations: &[(&str, &[&str])]) -> Result<Vec<
                     subject: s.subject,
                     label,
                     poses: s.poses.clone(),
+                    feet: s.feet.clone(),
                 })
             })
             .collect();
@@ -339,8 +340,9 @@ pub fn restricted_scores(
     for (s, at) in &recordings {
         let subsets: Vec<&[u32]> = at.iter().map(|&(l, _)| allowed[l].as_slice()).collect();
         // Every frame labelled, as in `hierarchy::select::evaluate_readouts`.
-        let padded = hierarchy::select::padded_for_warm_up(model, s.poses.view());
-        let poses = padded.as_ref().map_or(s.poses.view(), |p| p.view());
+        let input = s.input(model.pose_dim());
+        let padded = hierarchy::select::padded_for_warm_up(model, input.view());
+        let poses = padded.as_ref().map_or(input.view(), |p| p.view());
         let predictions = model
             .predict_sequence_restricted(poses, readouts, &subsets)
             .with_context(|| format!("recording {}", s.id))?;
@@ -677,7 +679,7 @@ fn location_grid_section(
             ("split_test", split_test.to_string()),
             ("table", grid_table(grid, selection)),
             ("readout", readout),
-            ("config", candidate.config.to_toml_string()),
+            ("config", chosen_file(&candidate)),
         ],
     )
 }
@@ -705,7 +707,7 @@ pub fn run_cad60_locations(ctx: &Context) -> Result<Outcome> {
         .copied()
         .filter(|&p| p != split_test)
         .collect();
-    let grid = grid(&base_a(ctx), ctx.quick, ctx.seed)?;
+    let grid = grid(&base_a(ctx), ctx.quick, ctx.seed, &data.sequences)?;
     let selection = if grid.len() > 1 || grid.iter().any(|c| c.readouts.len() > 1) {
         Some(select_locations(
             ctx,
@@ -927,6 +929,7 @@ mod tests {
                     subject,
                     label,
                     poses: Array2::from_elem((2, 3), i as f64),
+                    feet: None,
                 })
                 .collect(),
             source: "test".into(),
@@ -1025,6 +1028,7 @@ mod tests {
             readouts: vec![(1, 1), (3, 5)],
             config: arch,
             mirror: false,
+            feet: false,
         };
         let dir = tempfile::tempdir().unwrap();
         let ctx = Context {
@@ -1086,6 +1090,7 @@ mod tests {
             readouts: vec![(1, 1)],
             config: scale_thresholds(&candidate.config, 0.8),
             mirror: false,
+            feet: false,
         };
         let grid = [candidate.clone(), other];
         let sel = select_locations(&ctx, &grid, &data, &tasks, &[1, 2], &[3]).unwrap();

@@ -145,6 +145,24 @@ pub struct Data {
     pub notes: Vec<String>,
 }
 
+/// The poses of `skeleton` in `encoding` and, for the joints of a layout that has feet, both feet
+/// beside them ([`LabelledSequence::feet`]: what candidates reading the feet append; the 39 values are
+/// the same either way).
+pub(super) fn encode_with_feet(
+    skeleton: &SkeletonSequence,
+    encoding: Encoding,
+) -> Result<(Array2<f64>, Option<Array2<f64>>)> {
+    if encoding == Encoding::Joints && skeleton.layout().feet().is_some() {
+        let all = features::encode::recognition_joints_with_feet(skeleton)?;
+        let d = features::encode::POSE_DIM;
+        return Ok((
+            all.slice(ndarray::s![.., ..d]).to_owned(),
+            Some(all.slice(ndarray::s![.., d..]).to_owned()),
+        ));
+    }
+    Ok((encode(skeleton, encoding)?, None))
+}
+
 pub(super) fn encode(skeleton: &SkeletonSequence, encoding: Encoding) -> Result<Array2<f64>> {
     Ok(match encoding {
         Encoding::Joints => features::encode::recognition_joints(skeleton)?,
@@ -172,12 +190,14 @@ pub fn prepare(
             continue;
         };
         let skeleton = s.skeleton().with_context(|| format!("sequence {}", s.id))?;
-        let poses = encode(&skeleton, encoding).with_context(|| format!("sequence {}", s.id))?;
+        let (poses, feet) =
+            encode_with_feet(&skeleton, encoding).with_context(|| format!("sequence {}", s.id))?;
         out.push(LabelledSequence {
             id: s.id.clone(),
             subject: s.subject,
             label: classes.iter().position(|c| c == label).expect("class") as u32,
             poses,
+            feet,
         });
     }
     Ok((classes, out))
@@ -205,11 +225,13 @@ pub(super) fn synthetic(
     let mut sequences = Vec::new();
     for (i, s) in generate(&config)?.into_iter().enumerate() {
         let label = classes.iter().position(|c| *c == s.action).expect("class") as u32;
+        let (poses, feet) = encode_with_feet(&s.skeleton, encoding)?;
         sequences.push(LabelledSequence {
             id: format!("synthetic-{i}"),
             subject: s.subject as u32 + 1,
             label,
-            poses: encode(&s.skeleton, encoding)?,
+            poses,
+            feet,
         });
     }
     Ok(Data {
@@ -293,6 +315,7 @@ pub(super) fn synthetic_task(
                 .position(|c| *c == s.action)
                 .expect("a listed action") as u32,
             poses: hip_relative(&s.skeleton, PoseScaling::None).expect("finite poses"),
+            feet: None,
         })
         .collect();
     let mut arch = quick_config(ArchitectureConfig::architecture_a());
@@ -316,6 +339,7 @@ mod tests {
             readouts: vec![(1, 1), (1, 5), (3, 1)],
             config: ArchitectureConfig::architecture_a(),
             mirror: false,
+            feet: false,
         };
         let v = |f: f64| Validation {
             f_frame: f,

@@ -114,6 +114,7 @@ pub fn run_gwr_vs_gng(ctx: &Context) -> Result<Outcome> {
             readouts: vec![(config.readout_neighbours, config.frame_window)],
             config,
             mirror: false,
+            feet: false,
         };
         let gwr_grid: Vec<Candidate> = scales
             .iter()
@@ -224,7 +225,7 @@ pub fn run_gwr_vs_gng(ctx: &Context) -> Result<Outcome> {
         // at the node counts its GWR layers reached: the comparison at the architecture the project uses,
         // beside the preset's. Joints only (its hands and torso scaling read the 39 values); not quick.
         if encoding == Encoding::Joints && !ctx.quick {
-            let grid = grid(&base_a(ctx), false, ctx.seed)?;
+            let grid = grid(&base_a(ctx), false, ctx.seed, &data.sequences)?;
             let chosen = super::cad60::split_protocol(ctx, &data, &grid, &[test_subject], false)?;
             let gwr = chosen.test;
             let gng = Candidate {
@@ -381,7 +382,10 @@ fn check_split(id: &str, train: &[&LabelledSequence], test: &[&LabelledSequence]
 /// alone). (The preset ran beside the grid until session 16; on UI-PRMD it was far from the better half
 /// of the first fold, where halving stopped it, so leaving it out saves its training and changes no
 /// choice.)
-fn architecture_grids(ctx: &Context) -> Result<Vec<(&'static str, Vec<Candidate>)>> {
+fn architecture_grids(
+    ctx: &Context,
+    data: &[LabelledSequence],
+) -> Result<Vec<(&'static str, Vec<Candidate>)>> {
     let mut grids = Vec::new();
     for (arch, base) in [("A", base_a(ctx)), ("B", base_b(ctx))] {
         let cands = if ctx.quick {
@@ -392,9 +396,10 @@ fn architecture_grids(ctx: &Context) -> Result<Vec<(&'static str, Vec<Candidate>
                 readouts: readout_grid(&config, ctx.quick),
                 config,
                 mirror: false,
+                feet: false,
             }]
         } else {
-            grid(&base, false, ctx.seed)?
+            grid(&base, false, ctx.seed, data)?
         };
         grids.push((arch, cands));
     }
@@ -596,7 +601,7 @@ pub(super) fn cross_subject(
     let mut table = Vec::new();
     let persons = subjects(&train);
     let mut readout_text = String::new();
-    let grids = architecture_grids(ctx)?;
+    let grids = architecture_grids(ctx, &data.sequences)?;
     let SplitRun {
         selections,
         chosen,
@@ -632,7 +637,7 @@ pub(super) fn cross_subject(
                     "section",
                     readout_section(&cands[selection.candidate], selection)?,
                 ),
-                ("config", config.to_toml_string()),
+                ("config", chosen_file(chosen)),
             ],
         )?);
         let m = e.confusion.metrics();
@@ -977,7 +982,7 @@ pub(super) fn leave_one_subject_out(
             persons.len()
         );
     }
-    let grids = architecture_grids(ctx)?;
+    let grids = architecture_grids(ctx, &data.sequences)?;
     let classes = &data.classes;
     let merged = || ConfusionMatrix::new(classes);
     let mut frame: Vec<ConfusionMatrix> = grids.iter().map(|_| merged()).collect();
@@ -1182,6 +1187,7 @@ mod tests {
             subject,
             label,
             poses: ndarray::Array2::zeros((20, 39)),
+            feet: None,
         };
         let data = |sequences: Vec<LabelledSequence>| Data {
             classes: vec!["a".into(), "b".into()],

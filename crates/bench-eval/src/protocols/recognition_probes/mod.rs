@@ -544,6 +544,7 @@ mod tests {
                 let wobble = ((t * 7 + j * 3 + k + subject as usize) % 5) as f64 * 0.1;
                 label as f64 * 2.0 + j as f64 * 0.25 + wobble
             }),
+            feet: None,
         };
         let all: Vec<LabelledSequence> = (1..=4)
             .flat_map(|s| (0..2).flat_map(move |l| (0..2).map(move |k| seq(s, l, k))))
