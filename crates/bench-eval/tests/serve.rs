@@ -123,6 +123,76 @@ fn frame_labels(models: &Models, csv: &str) -> Vec<Vec<Value>> {
     reps
 }
 
+/// A recogniser of the joints with the feet (45 values a frame, a model `fit` chooses with the `feet`
+/// candidate) is served too: every frame of the recording gets its feet, and the frames are labelled
+/// without an error; a recogniser of any other width is refused on load, naming the file.
+#[test]
+fn a_recogniser_of_the_joints_with_the_feet_gets_them_from_every_frame() {
+    use features::synth::{generate_sequence, Action, SynthConfig};
+    use hierarchy::{ArchitectureConfig, Hierarchy, TrainingSequence};
+    let f = fixture();
+    let config = SynthConfig {
+        layout: features::Layout::UiPrmd,
+        ..SynthConfig::default()
+    };
+    let mut poses = Vec::new();
+    for (label, action) in [Action::Squat, Action::Wave].into_iter().enumerate() {
+        for subject in 2..4 {
+            let seq = generate_sequence(&config, subject, action, None, 0).unwrap();
+            let p = features::encode::recognition_joints_with_feet(&seq.skeleton).unwrap();
+            poses.push((p, label as u32));
+        }
+    }
+    let training: Vec<TrainingSequence> = poses
+        .iter()
+        .map(|(p, l)| TrainingSequence::labelled(p.view(), *l))
+        .collect();
+    let names = ["squat (synthetic)".to_string(), "wave".to_string()];
+    let (model, _) = Hierarchy::train(
+        &ArchitectureConfig::architecture_b(),
+        &names,
+        &training,
+        &mut |_| {},
+    )
+    .unwrap();
+    assert_eq!(model.pose_dim(), 45);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("feet.model");
+    model.save(&path).unwrap();
+    let models = Models {
+        assessor: bench_eval::assess_cli::load_model(&f.assessor).unwrap(),
+        recogniser: Some(bench_eval::serve::models::load_recogniser(&path).unwrap()),
+        predict: 30,
+        recognise_from_first_pose: false,
+        description: "test".into(),
+    };
+    let reps = frame_labels(&models, &f.short);
+    assert_eq!(reps.len(), 2);
+    assert!(
+        reps.iter().flatten().any(|l| l.is_string()),
+        "some frames are labelled: {reps:?}"
+    );
+    // A model of another width (here 6 values a frame) is not a recogniser serve can feed.
+    let narrow: Vec<TrainingSequence> = poses
+        .iter()
+        .map(|(p, l)| TrainingSequence::labelled(p.slice(ndarray::s![.., 39..]), *l))
+        .collect();
+    let (model, _) = Hierarchy::train(
+        &ArchitectureConfig::architecture_b(),
+        &names,
+        &narrow,
+        &mut |_| {},
+    )
+    .unwrap();
+    let odd = dir.path().join("odd.model");
+    model.save(&odd).unwrap();
+    let err = format!(
+        "{:#}",
+        bench_eval::serve::models::load_recogniser(&odd).unwrap_err()
+    );
+    assert!(err.contains("odd.model") && err.contains("45"), "{err}");
+}
+
 #[test]
 fn from_first_pose_names_an_action_from_each_repetitions_first_frame() {
     let f = fixture();
