@@ -9,23 +9,23 @@
 //! `SOM_DATASETS=... cargo run --release -p bench-eval --example feet_hip`
 
 use datasets::Sequence;
+use features::layout::common;
 use hierarchy::select::LabelledSequence;
 use ndarray::Array2;
 
 mod shared;
 
-/// Per frame: the hip centre, the left foot and the right foot, absolute (9 values; a missing value
-/// keeps the frame before's, 0 at the start).
+/// Per frame: the hip centre, the left foot and the right foot (`features::Layout::feet`: the ankles
+/// where the layout has them), absolute (9 values; a missing value keeps the frame before's, 0 at the
+/// start).
 fn hip_and_feet(s: &Sequence) -> anyhow::Result<Array2<f64>> {
     let sk = s.skeleton()?;
     let l = sk.layout();
-    let lh = shared::joint(l, &["left_hip", "hip_left", "left_upper_leg"])?;
-    let rh = shared::joint(l, &["right_hip", "hip_right", "right_upper_leg"])?;
-    let lf = shared::joint(l, &["left_ankle", "ankle_left", "left_foot", "foot_left"])?;
-    let rf = shared::joint(
-        l,
-        &["right_ankle", "ankle_right", "right_foot", "foot_right"],
-    )?;
+    let map = l.to_common13();
+    let (lh, rh) = (map[common::LEFT_HIP], map[common::RIGHT_HIP]);
+    let [lf, rf] = l
+        .feet()
+        .ok_or_else(|| anyhow::anyhow!("layout {} has no feet", l.name()))?;
     let p = sk.positions();
     let n = p.shape()[0];
     let mut out = Array2::zeros((n, 9));
@@ -86,8 +86,7 @@ fn run(
     seqs: &[(LabelledSequence, Array2<f64>)],
     folds: &[Vec<u32>],
 ) -> anyhow::Result<()> {
-    println!("| {name}: frame encoding | F per frame | sequence accuracy (majority) |");
-    println!("| --- | --- | --- |");
+    shared::print_encoding_table_head(name);
     for (enc, feet, lag) in [
         ("base (what the hierarchy reads)", false, 0),
         ("+ feet", true, 0),

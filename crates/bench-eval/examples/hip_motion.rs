@@ -71,8 +71,7 @@ fn run(
     seqs: &[(LabelledSequence, Array2<f64>)],
     folds: &[Vec<u32>],
 ) -> anyhow::Result<()> {
-    println!("| {name}: frame encoding | F per frame | sequence accuracy (majority) |");
-    println!("| --- | --- | --- |");
+    shared::print_encoding_table_head(name);
     for (enc, lag, w) in [
         ("base (what the hierarchy reads)", usize::MAX, 0),
         ("+ hip displacement over 5 frames", 5, 0),

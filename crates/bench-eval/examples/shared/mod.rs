@@ -236,3 +236,9 @@ pub fn on_both_beside(
         &folds_of("ui-prmd", &[&[1, 4, 7]]),
     )
 }
+
+/// The head of the frame 5-NN tables the `*_beside` examples print (`name`: the data and its split).
+pub fn print_encoding_table_head(name: &str) {
+    println!("| {name}: frame encoding | F per frame | sequence accuracy (majority) |");
+    println!("| --- | --- | --- |");
+}
