@@ -128,27 +128,19 @@ pub fn recognition_joints(seq: &SkeletonSequence) -> Result<Array2<f64>> {
 /// frames too. An error for a layout without feet.
 pub fn recognition_joints_with_feet(seq: &SkeletonSequence) -> Result<Array2<f64>> {
     let layout = seq.layout();
-    let [left, right] = layout.feet().ok_or(FeatureError::NoFeet { layout })?;
+    layout.feet().ok_or(FeatureError::NoFeet { layout })?;
     let filled = crate::missing::fill_missing(seq, &crate::missing::RECOGNITION)?;
-    let joints = hip_relative(&filled, PoseScaling::None)?;
-    let map = layout.to_common13();
     let mut out = Array2::zeros((seq.frames(), FEET_POSE_DIM));
-    out.slice_mut(ndarray::s![.., ..POSE_DIM]).assign(&joints);
-    for t in 0..seq.frames() {
+    for (t, mut row) in out.outer_iter_mut().enumerate() {
         let frame = filled.positions().index_axis(Axis(0), t);
-        let hip = (&frame.row(map[common::LEFT_HIP]) + &frame.row(map[common::RIGHT_HIP])) * 0.5;
-        for (k, foot) in [left, right].into_iter().enumerate() {
-            for c in 0..3 {
-                out[[t, POSE_DIM + 3 * k + c]] = frame[[foot, c]] - hip[c];
-            }
-        }
+        row.assign(&recognition_frame(frame, layout, true)?);
     }
     Ok(out)
 }
 
-/// One frame as a recognition model reads it, live: [`hip_relative_frame`] (unscaled), with both feet
-/// appended relative to the same hip centre when `with_feet` (the frame of
-/// [`recognition_joints_with_feet`], without its hold-last fill, which needs the frames before).
+/// One frame as a recognition model reads it: [`hip_relative_frame`] (unscaled), with both feet
+/// appended relative to the same hip centre when `with_feet`. [`recognition_joints_with_feet`] is this
+/// on every frame after the hold-last fill (which a live frame, without the frames before, skips).
 pub fn recognition_frame(
     frame: ArrayView2<'_, f64>,
     layout: Layout,

@@ -147,7 +147,7 @@ pub fn sliding_majority(labels: &[Option<u32>], w: usize, classes: usize) -> Vec
 
 /// The training and test sequences a candidate sees: with the feet appended to every frame when it
 /// reads them ([`Candidate::feet`], [`LabelledSequence::input`]), and mirrored training copies added
-/// when it asks ([`Candidate::mirror`]; the mirror swaps the feet too). (Its torso scaling is the
+/// when it asks ([`Candidate::mirror`]; the mirror swaps the feet in the 45-value frames too). (Its torso scaling is the
 /// architecture's own, [`ArchitectureConfig::torso_scaling`], applied by the hierarchy.)
 pub fn candidate_sets(
     candidate: &Candidate,
@@ -174,27 +174,15 @@ pub fn candidate_sets(
                 subject: s.subject,
                 label: s.label,
                 poses: mirrored(&s.poses),
-                feet: s.feet.as_ref().map(mirrored_feet),
+                // A candidate reading the feet has them in `poses` already (mirrored with them);
+                // the others never read them.
+                feet: None,
             })
             .collect();
         tr.extend(copies);
     }
     let te: Vec<LabelledSequence> = test.iter().map(|s| own(s)).collect();
     (tr, te)
-}
-
-/// The feet of [`LabelledSequence::feet`] mirrored as [`mirrored`] mirrors a body: x negated, left and
-/// right swapped.
-fn mirrored_feet(feet: &Array2<f64>) -> Array2<f64> {
-    let mut out = feet.clone();
-    for (mut o, f) in out.outer_iter_mut().zip(feet.outer_iter()) {
-        for (k, from) in [(0usize, 3usize), (3, 0)] {
-            o[k] = -f[from];
-            o[k + 1] = f[from + 1];
-            o[k + 2] = f[from + 2];
-        }
-    }
-    out
 }
 
 /// Whether every sequence of `seqs` carries its feet, so that candidates reading them

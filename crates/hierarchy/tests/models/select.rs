@@ -285,48 +285,25 @@ fn a_candidate_with_the_feet_trains_and_reads_them_beside_the_joints_and_mirrors
         sets_tr[n].poses,
         features::encode::mirrored(&wide.iter().find(|w| w.id == tr[0].id).unwrap().poses)
     );
-    let by_feet = select::evaluate_candidate_readouts(
-        &grid[0],
-        &names,
-        &refs(&tr),
-        &refs(&te),
-        &grid[0].readouts,
-    )
-    .unwrap();
-    let (wtr, wte) = (part(&wide, false), part(&wide, true));
-    let by_width = select::evaluate_candidate_readouts(
-        &grid[1],
-        &names,
-        &refs(&wtr),
-        &refs(&wte),
-        &grid[1].readouts,
-    )
-    .unwrap();
-    for (a, b) in by_feet.iter().zip(&by_width) {
-        assert_eq!(a.confusion.counts, b.confusion.counts);
-        assert_eq!(a.sequence_confusion.counts, b.sequence_confusion.counts);
-    }
+    // Candidate `c` trained on `data`'s subjects other than 2, tested on subject 2: the frame and
+    // sequence confusion counts of each readout.
+    let scores = |c: usize, data: &[LabelledSequence]| {
+        let (tr, te) = (part(data, false), part(data, true));
+        select::evaluate_candidate_readouts(
+            &grid[c],
+            &names,
+            &refs(&tr),
+            &refs(&te),
+            &grid[c].readouts,
+        )
+        .unwrap()
+        .into_iter()
+        .map(|e| (e.confusion.counts, e.sequence_confusion.counts))
+        .collect::<Vec<_>>()
+    };
+    assert_eq!(scores(0, &with), scores(1, &wide));
     // A candidate without the feet never sees them: the same scores as on the sequences without.
-    let ignoring = select::evaluate_candidate_readouts(
-        &grid[1],
-        &names,
-        &refs(&tr),
-        &refs(&te),
-        &grid[1].readouts,
-    )
-    .unwrap();
-    let (ptr, pte) = (part(&plain, false), part(&plain, true));
-    let without = select::evaluate_candidate_readouts(
-        &grid[1],
-        &names,
-        &refs(&ptr),
-        &refs(&pte),
-        &grid[1].readouts,
-    )
-    .unwrap();
-    for (a, b) in ignoring.iter().zip(&without) {
-        assert_eq!(a.confusion.counts, b.confusion.counts);
-    }
+    assert_eq!(scores(1, &with), scores(1, &plain));
     assert!(select::all_have_feet(&refs(&with)) && !select::all_have_feet(&refs(&plain)));
     // In a selection the candidate with the feet is a model of its own, not a twin of the one without
     // (the same architecture): its scores are the scores of the 45-value frames.
